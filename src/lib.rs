@@ -1,0 +1,6 @@
+//! hillsim: a CAN-bus hardware-in-the-loop plant simulator of a heavy two-axle vehicle starting
+//! uphill, with elastic braked rear tyres (see `../shared/model/SPEC.md`).
+//!
+//! The library holds everything; `src/main.rs` is a thin command-line front end over it.
+
+pub mod plant;
