@@ -4,5 +4,7 @@
 //! of I/O, clocks, files or CAN: callers hand it inputs and a `dt`, and read its outputs.
 
 pub mod modes;
+pub mod params;
 
 pub use modes::{Phase, RearMode};
+pub use params::{ParamError, VehicleParams};
