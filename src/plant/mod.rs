@@ -3,8 +3,19 @@
 //! Owns the vehicle's state, its parameters and the fixed-step integration. It must not know
 //! of I/O, clocks, files or CAN: callers hand it inputs and a `dt`, and read its outputs.
 
+pub mod brake;
+pub mod drivetrain;
+pub mod dynamics;
+pub mod energy;
+pub mod engine;
+pub mod loads;
+pub mod model;
 pub mod modes;
+pub mod outputs;
 pub mod params;
 
+pub use energy::EnergyLedger;
+pub use model::Plant;
 pub use modes::{Phase, RearMode};
+pub use outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};
 pub use params::{ParamError, VehicleParams};

@@ -1,0 +1,728 @@
+//! The plant: state, one fixed step with its events, and what it reports (SPEC sections 4-8).
+//!
+//! Owns the vehicle's state and every discrete decision of the model: rear-axle transitions
+//! with the momentum jump (D5), Karnopp sticking (D4), the localisation of HOLD-limit and
+//! zero-velocity crossings inside a step (D9), roll-back (D10) and the offline clutch's lock and
+//! unlock (SPEC section 7). It must not know of I/O, clocks or CAN: callers pass inputs and a
+//! `dt`, and read [`Outputs`], the [`EnergyLedger`] and the step's events.
+
+use super::brake::Brake;
+use super::drivetrain::{delta, drive_inertia, kinetic_energy, rolling_radius, wheel_torque};
+use super::dynamics::{self, rear_force, rhs, rk4, Frozen, State, TorqueSource, V, WE, X};
+use super::energy::{self, Bookings, EnergyLedger, Integrated, Reference};
+use super::engine::{
+    clutch_capacity, omega_from_rpm, rpm, set_speed, Clutch, LOCK_SLIP, STALL_RPM,
+};
+use super::loads::{axle_loads, AxleLoads};
+use super::modes::{Phase, RearMode};
+use super::outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};
+use super::params::{ParamError, VehicleParams};
+
+/// Below this speed a body is checked for sticking (SPEC section 5) [m/s].
+pub const V_EPS: f64 = 1e-5;
+/// Distance from the rest position within which a stuck HOLD body is STATIONARY [m].
+pub const REST_TOLERANCE: f64 = 1e-6;
+/// Largest number of localised events inside one step before it is finished as it stands.
+const MAX_EVENTS_PER_STEP: usize = 12;
+/// Bisection iterations for event localisation (about `dt * 2^-44`).
+const BISECTIONS: usize = 44;
+
+/// Where the energy of a discrete change is booked.
+#[derive(Debug, Clone, Copy)]
+enum Sink {
+    Impact,
+    Rear,
+    Clutch,
+    Radius,
+}
+
+/// The uphill-start plant. `Clone` is a snapshot; stepping is deterministic.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    p: VehicleParams,
+    sin_a: f64,
+    cos_a: f64,
+    grade: f64,
+    t: f64,
+    y: State,
+    mode: RearMode,
+    stuck: bool,
+    dir: f64,
+    x_a: f64,
+    brake: Brake,
+    torque: TorqueSource,
+    engine_started: bool,
+    loads: AxleLoads,
+    m_fw0: f64,
+    m_fh0: f64,
+    prev_d: f64,
+    prev_accel: f64,
+    r_kw: f64,
+    book: Bookings,
+    reference: Reference,
+    flags: Flags,
+    out: Outputs,
+}
+
+impl Plant {
+    /// A plant at rest on the slope, brakes holding, tyres deformed by `e` (SPEC section 4).
+    /// Refuses parameters that would not keep the state finite, naming the parameter.
+    pub fn new(p: VehicleParams) -> Result<Self, ParamError> {
+        p.validate()?;
+        let (sin_a, cos_a) = p.alpha().sin_cos();
+        let grade = p.weight() * sin_a;
+        let e = p.static_deformation();
+        let loads = axle_loads(&p, sin_a, cos_a, e, 0.0);
+        let mut plant = Plant {
+            sin_a,
+            cos_a,
+            grade,
+            t: 0.0,
+            y: State::zeros(),
+            mode: RearMode::Hold,
+            stuck: true,
+            dir: 1.0,
+            x_a: e,
+            brake: Brake::settled(&p, 0.0),
+            torque: TorqueSource::Held(0.0),
+            engine_started: false,
+            loads,
+            m_fw0: loads.front * p.a_fw,
+            m_fh0: loads.rear * p.a_fh,
+            prev_d: e,
+            prev_accel: 0.0,
+            r_kw: p.r_dw,
+            book: Bookings::default(),
+            reference: Reference::default(),
+            flags: Flags::default(),
+            out: Outputs {
+                t: 0.0,
+                x: 0.0,
+                v: 0.0,
+                accel: 0.0,
+                m_k: 0.0,
+                m_fw: 0.0,
+                f_kw: 0.0,
+                f_h: grade,
+                rear_deformation: e,
+                m_tb: 0.0,
+                omega_front: 0.0,
+                omega_rear: 0.0,
+                r_kw: p.r_dw,
+                r_zw: loads.front,
+                r_zh: loads.rear,
+                rear_mode: RearMode::Hold,
+                phase: Phase::Stationary,
+                stuck: true,
+                engine_rpm: 0.0,
+                clutch_torque: 0.0,
+                clutch_locked: false,
+                flags: Flags::default(),
+            },
+            p,
+        };
+        plant.reference = plant.now_reference();
+        Ok(plant)
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &VehicleParams {
+        &self.p
+    }
+
+    /// Plant time since the start [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// Outputs after the last step.
+    pub fn outputs(&self) -> &Outputs {
+        &self.out
+    }
+
+    /// Static rear tyre deformation `e` of this vehicle on this slope [m].
+    pub fn e(&self) -> f64 {
+        self.p.static_deformation()
+    }
+
+    /// Wheel torque to roll on beyond `e` without brake, `M_k,roll` (SPEC section 10, fig. 4).
+    pub fn m_k_roll(&self) -> f64 {
+        self.m_fw0 + (self.grade + self.m_fh0 / self.p.r_dh) * self.p.r_dw
+    }
+
+    /// The energy ledger since the start (SPEC section 8).
+    pub fn ledger(&self) -> EnergyLedger {
+        let integ = Integrated {
+            e_in: self.y[dynamics::E_IN],
+            e_abs: self.y[dynamics::E_ABS],
+            e_rr: self.y[dynamics::E_RR],
+            e_slip: self.y[dynamics::E_SLIP],
+            e_rear: self.y[dynamics::E_REAR],
+            e_damp: self.y[dynamics::E_DAMP],
+        };
+        energy::ledger(
+            integ,
+            &self.book,
+            &self.reference,
+            &self.now_reference(),
+            self.grade,
+        )
+    }
+
+    /// Advances the plant by `dt` with `inputs` held over the step, and reports its events.
+    pub fn step(&mut self, inputs: &Inputs, dt: f64) -> StepEvents {
+        let mut ev = StepEvents::default();
+        self.flags.event_overflow = false;
+        self.apply_inputs(inputs, dt);
+        self.loads = axle_loads(
+            &self.p,
+            self.sin_a,
+            self.cos_a,
+            self.prev_d,
+            self.prev_accel,
+        );
+        self.m_fw0 = self.loads.front * self.p.a_fw;
+        self.m_fh0 = self.loads.rear * self.p.a_fh;
+        self.refreeze();
+        self.rear_transitions(&mut ev);
+        if self.stuck {
+            self.try_break_away(&mut ev);
+        }
+        self.integrate(dt, &mut ev);
+        if !self.stuck && self.y[V].abs() < V_EPS {
+            self.try_stick(&mut ev);
+        }
+        self.clutch_transitions(&mut ev);
+        self.update_outputs();
+        ev
+    }
+
+    // ----- inputs -------------------------------------------------------------------------
+
+    fn apply_inputs(&mut self, inputs: &Inputs, dt: f64) {
+        let finite = |v: f64, flags: &mut Flags| {
+            if v.is_finite() {
+                v
+            } else {
+                flags.input_not_finite = true;
+                0.0
+            }
+        };
+        self.flags.input_not_finite = false;
+        let pressure = finite(inputs.brake_pressure_bar, &mut self.flags);
+        self.brake.advance(&self.p, pressure, dt);
+        self.torque = match inputs.drive {
+            Drive::Wheel(m) => TorqueSource::Held(finite(m, &mut self.flags)),
+            Drive::Transmission(t) => {
+                TorqueSource::Held(wheel_torque(&self.p, finite(t, &mut self.flags)))
+            }
+            Drive::Fuel(h) => {
+                let h = finite(h, &mut self.flags).clamp(0.0, 1.0);
+                if !self.engine_started {
+                    self.engine_started = true;
+                    self.y[WE] = omega_from_rpm(set_speed(h));
+                }
+                let clutch = match self.torque {
+                    TorqueSource::Engine { clutch, .. } => clutch,
+                    TorqueSource::Held(_) => Clutch::Slipping { slip_sign: 1 },
+                };
+                TorqueSource::Engine { h, clutch }
+            }
+        };
+    }
+
+    // ----- frozen context -----------------------------------------------------------------
+
+    fn s(&self) -> f64 {
+        let v = self.y[V];
+        if v > 0.0 {
+            1.0
+        } else if v < 0.0 {
+            -1.0
+        } else {
+            self.dir
+        }
+    }
+
+    /// `c_L` (D3): locked clutch of the offline model, or the configured switch in torque mode,
+    /// never during roll-back (D10).
+    fn c_l(&self) -> f64 {
+        match self.torque {
+            TorqueSource::Engine { clutch, .. } => clutch.c_l(),
+            TorqueSource::Held(_) => {
+                if self.p.clutch_locked && self.s() > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    fn c_r(&self) -> f64 {
+        if self.mode == RearMode::Roll {
+            1.0
+        } else {
+            0.0
+        }
+    }
+
+    fn frozen(&self) -> Frozen {
+        let c_l = self.c_l();
+        Frozen {
+            mode: self.mode,
+            s: self.s(),
+            stuck: self.stuck,
+            torque: self.torque,
+            t0: self.t,
+            m_tb: self.brake.torque(),
+            x_a: self.x_a,
+            m_fw0: self.m_fw0,
+            m_fh0: self.m_fh0,
+            r_zh: self.loads.rear,
+            r_kw: self.r_kw,
+            delta: delta(&self.p, self.r_kw, c_l, self.c_r()),
+            j_w: drive_inertia(&self.p, c_l),
+            grade: self.grade,
+        }
+    }
+
+    fn wheel_torque_now(&self) -> f64 {
+        dynamics::torques(&self.p, &self.frozen(), &self.y, 0.0).0
+    }
+
+    /// Sets the rolling radius for the coming interval from the present torque (eq. 33, D2)
+    /// and books the drive line's change of kinetic energy.
+    fn refreeze(&mut self) {
+        let r = rolling_radius(&self.p, self.wheel_torque_now(), self.s());
+        if r != self.r_kw {
+            self.book_change(Sink::Radius, |pl| pl.r_kw = r);
+        }
+    }
+
+    // ----- stored energy and bookings -----------------------------------------------------
+
+    fn spring_force(&self) -> f64 {
+        self.p.c_t * (self.x_a - self.y[X])
+    }
+
+    fn now_reference(&self) -> Reference {
+        let u = if self.mode == RearMode::Hold {
+            let f = self.spring_force();
+            f * f / (2.0 * self.p.c_t)
+        } else {
+            0.0
+        };
+        Reference {
+            ke: kinetic_energy(&self.p, self.y[V], self.r_kw, self.c_l(), self.c_r()),
+            u,
+            x: self.y[X],
+        }
+    }
+
+    fn stored(&self) -> f64 {
+        let r = self.now_reference();
+        r.ke + r.u
+    }
+
+    /// Applies a discrete change and books the change of stored energy it causes.
+    fn book_change(&mut self, sink: Sink, change: impl FnOnce(&mut Self)) {
+        let before = self.stored();
+        change(self);
+        let after = self.stored();
+        match sink {
+            Sink::Impact => self.book.impact += before - after,
+            Sink::Rear => self.book.rear += before - after,
+            Sink::Clutch => self.book.clutch += after - before,
+            Sink::Radius => self.book.radius += after - before,
+        }
+    }
+
+    fn push(&mut self, ev: &mut StepEvents, kind: EventKind) {
+        if !ev.push(Event { t: self.t, kind }) {
+            self.flags.event_overflow = true;
+        }
+    }
+
+    // ----- rear axle ----------------------------------------------------------------------
+
+    /// `F_hold = min(M_tb / r_dh, phi R_zh)` (SPEC section 4).
+    fn f_hold(&self) -> f64 {
+        (self.brake.torque() / self.p.r_dh).min(self.p.phi * self.loads.rear)
+    }
+
+    fn brake_exceeds_adhesion(&self) -> bool {
+        self.brake.torque() / self.p.r_dh >= self.p.phi * self.loads.rear
+    }
+
+    /// Rear transitions that the present inputs and state call for (SPEC section 5).
+    fn rear_transitions(&mut self, ev: &mut StepEvents) {
+        for _ in 0..4 {
+            let changed = match self.mode {
+                RearMode::Hold => {
+                    let f_h = self.spring_force() - self.p.k_t * self.y[V];
+                    if f_h.abs() > self.f_hold() {
+                        self.leave_hold(ev);
+                        true
+                    } else {
+                        false
+                    }
+                }
+                RearMode::Slide if !self.brake_exceeds_adhesion() => {
+                    self.enter_roll(ev);
+                    true
+                }
+                RearMode::Roll if !self.stuck && self.brake_exceeds_adhesion() => {
+                    // Not in SPEC section 5, which gives no ROLL -> SLIDE rule: without it a
+                    // brake applied beyond adhesion while rolling would make the rear force
+                    // exceed phi R_zh. The rear wheels lock; their spin energy goes into the
+                    // brake.
+                    self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
+                    self.push(
+                        ev,
+                        EventKind::ModeChange {
+                            from: RearMode::Roll,
+                            to: RearMode::Slide,
+                        },
+                    );
+                    true
+                }
+                RearMode::Roll | RearMode::Slide if self.stuck && self.brake.torque() > 0.0 => {
+                    self.enter_hold_stuck(ev)
+                }
+                _ => false,
+            };
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    /// HOLD -> ROLL when the brake is below adhesion, else HOLD -> SLIDE (SPEC section 5). The
+    /// tyre's stored energy is released into the contact patch.
+    fn leave_hold(&mut self, ev: &mut StepEvents) {
+        if self.brake_exceeds_adhesion() {
+            self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
+            self.push(
+                ev,
+                EventKind::ModeChange {
+                    from: RearMode::Hold,
+                    to: RearMode::Slide,
+                },
+            );
+        } else {
+            self.enter_roll(ev);
+        }
+        self.prev_d = 0.0;
+    }
+
+    /// Entering ROLL (from HOLD or SLIDE) spins the rear wheels up: momentum is conserved,
+    /// `v+ = v- delta_before / delta_after`, and the lost kinetic energy is booked (D5).
+    fn enter_roll(&mut self, ev: &mut StepEvents) {
+        let from = self.mode;
+        if from == RearMode::Hold {
+            self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
+        }
+        let before = self.frozen().delta;
+        self.book_change(Sink::Impact, |pl| {
+            pl.mode = RearMode::Roll;
+            let after = pl.frozen().delta;
+            pl.y[V] *= before / after;
+        });
+        self.push(
+            ev,
+            EventKind::ModeChange {
+                from,
+                to: RearMode::Roll,
+            },
+        );
+    }
+
+    /// ROLL or SLIDE -> HOLD when the body sticks with the brake on (SPEC section 5): the new
+    /// anchor makes the rear axle carry the static reaction of the stuck body, the force it
+    /// carries at that instant, so `F_h` is continuous. Returns false (no change) when the
+    /// brake cannot carry that reaction with the drive axle's static friction.
+    fn enter_hold_stuck(&mut self, ev: &mut StepEvents) -> bool {
+        let needed = self.grade - self.wheel_torque_now() / self.p.r_dw;
+        let hold = self.f_hold();
+        let f_h = needed.clamp(-hold, hold);
+        if (needed - f_h).abs() > self.m_fw0 / self.p.r_dw {
+            return false;
+        }
+        let x_a = self.y[X] + f_h / self.p.c_t;
+        let from = self.mode;
+        self.book_change(Sink::Rear, |pl| {
+            pl.x_a = x_a;
+            pl.mode = RearMode::Hold;
+        });
+        self.push(
+            ev,
+            EventKind::ModeChange {
+                from,
+                to: RearMode::Hold,
+            },
+        );
+        true
+    }
+
+    // ----- sticking (Karnopp, D4) ---------------------------------------------------------
+
+    fn f_drive(&self, m_k: f64) -> f64 {
+        let spring = if self.mode == RearMode::Hold {
+            self.spring_force()
+        } else {
+            0.0
+        };
+        m_k / self.p.r_dw - self.grade + spring
+    }
+
+    fn f_static(&self) -> f64 {
+        let rear = match self.mode {
+            RearMode::Hold => 0.0,
+            RearMode::Roll => (self.brake.torque() + self.m_fh0) / self.p.r_dh,
+            RearMode::Slide => self.p.phi * self.loads.rear,
+        };
+        self.m_fw0 / self.p.r_dw + rear
+    }
+
+    /// At `v` = 0 (or below `v_eps`): stick when the drive force is within static friction;
+    /// otherwise set the direction the body breaks away in. Returns true when stuck.
+    fn try_stick(&mut self, ev: &mut StepEvents) -> bool {
+        let f_drive = self.f_drive(self.wheel_torque_now());
+        if f_drive.abs() <= self.f_static() {
+            self.book_change(Sink::Impact, |pl| pl.y[V] = 0.0);
+            if !self.stuck {
+                self.stuck = true;
+                self.push(ev, EventKind::Stick);
+            }
+            self.rear_transitions(ev);
+            true
+        } else {
+            self.dir = f_drive.signum();
+            false
+        }
+    }
+
+    fn try_break_away(&mut self, ev: &mut StepEvents) {
+        let m_k = self.wheel_torque_now();
+        let f_drive = self.f_drive(m_k);
+        if f_drive.abs() > self.f_static() {
+            self.stuck = false;
+            self.dir = f_drive.signum();
+            self.push(ev, EventKind::BreakAway { dir: self.dir, m_k });
+            self.refreeze();
+        }
+    }
+
+    // ----- integration with event localisation (D9) ---------------------------------------
+
+    fn integrate(&mut self, dt: f64, ev: &mut StepEvents) {
+        let mut rem = dt;
+        for n in 0.. {
+            if rem <= 0.0 {
+                break;
+            }
+            let f = self.frozen();
+            let y0 = self.y;
+            let y1 = rk4(&self.p, &f, &y0, rem);
+            if self.stuck || n >= MAX_EVENTS_PER_STEP {
+                if n >= MAX_EVENTS_PER_STEP {
+                    self.flags.event_overflow = true;
+                }
+                self.y = y1;
+                self.t += rem;
+                break;
+            }
+            let hold_limit = self.f_hold();
+            let p = &self.p;
+            let crosses_zero = |y: &State| f.s * y[V] < 0.0;
+            let beyond_hold = |y: &State| {
+                f.mode == RearMode::Hold && rear_force(p, &f, y[X], y[V]).abs() > hold_limit
+            };
+            let zero = crosses_zero(&y1);
+            let hold = beyond_hold(&y1);
+            if !zero && !hold {
+                self.y = y1;
+                self.t += rem;
+                break;
+            }
+            let tau_zero = if zero {
+                self.locate(&f, &y0, rem, crosses_zero)
+            } else {
+                f64::INFINITY
+            };
+            let tau_hold = if hold {
+                self.locate(&f, &y0, rem, beyond_hold)
+            } else {
+                f64::INFINITY
+            };
+            let tau = tau_zero.min(tau_hold);
+            self.y = rk4(&self.p, &f, &y0, tau);
+            self.t += tau;
+            rem -= tau;
+            if tau_zero <= tau_hold {
+                self.y[V] = 0.0;
+                self.try_stick(ev);
+            } else {
+                self.leave_hold(ev);
+            }
+            self.rear_transitions(ev);
+            self.refreeze();
+        }
+    }
+
+    /// The time inside `[0, h]` at which `outside` first holds, by bisection on RK4 steps from
+    /// `y0`; returns the last time known to be inside.
+    fn locate(&self, f: &Frozen, y0: &State, h: f64, outside: impl Fn(&State) -> bool) -> f64 {
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if outside(&rk4(&self.p, f, y0, mid)) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        lo
+    }
+
+    // ----- offline clutch (SPEC section 7) ------------------------------------------------
+
+    fn clutch_transitions(&mut self, ev: &mut StepEvents) {
+        let TorqueSource::Engine { h, clutch } = self.torque else {
+            return;
+        };
+        let w_kw = self.y[V] / self.r_kw;
+        let slip = self.y[WE] - self.p.u_tr * w_kw;
+        let capacity = clutch_capacity(self.t);
+        match clutch {
+            Clutch::Slipping { slip_sign } => {
+                let reversed = slip * f64::from(slip_sign) < 0.0;
+                if slip.abs() < LOCK_SLIP || reversed {
+                    let carried = self.locked_clutch_torque(h);
+                    if carried.abs() <= capacity && !self.stuck {
+                        self.book_change(Sink::Clutch, |pl| {
+                            pl.torque = TorqueSource::Engine {
+                                h,
+                                clutch: Clutch::Locked,
+                            };
+                            pl.y[WE] = pl.p.u_tr * w_kw;
+                        });
+                        self.push(ev, EventKind::ClutchLocked);
+                    } else if reversed {
+                        let slip_sign = -slip_sign;
+                        self.torque = TorqueSource::Engine {
+                            h,
+                            clutch: Clutch::Slipping { slip_sign },
+                        };
+                    }
+                }
+            }
+            Clutch::Locked => {
+                let carried = self.locked_clutch_torque(h);
+                if carried.abs() > capacity {
+                    let slip_sign = if carried >= 0.0 { 1 } else { -1 };
+                    self.book_change(Sink::Clutch, |pl| {
+                        pl.torque = TorqueSource::Engine {
+                            h,
+                            clutch: Clutch::Slipping { slip_sign },
+                        };
+                    });
+                    self.push(ev, EventKind::ClutchUnlocked);
+                }
+            }
+        }
+        if !self.flags.stalled && rpm(self.y[WE]) < STALL_RPM {
+            self.flags.stalled = true;
+            self.push(ev, EventKind::Stall);
+        }
+    }
+
+    /// Torque a locked clutch must carry now: `M_e - J_e u dv/dt / r_kw`.
+    fn locked_clutch_torque(&self, h: f64) -> f64 {
+        let mut f = self.frozen();
+        f.torque = TorqueSource::Engine {
+            h,
+            clutch: Clutch::Locked,
+        };
+        f.delta = delta(&self.p, self.r_kw, 1.0, self.c_r());
+        f.j_w = drive_inertia(&self.p, 1.0);
+        let mut y = self.y;
+        y[WE] = self.p.u_tr * self.y[V] / self.r_kw;
+        let (_, aux) = rhs(&self.p, &f, &y, 0.0);
+        aux.m_e - self.p.j_e * self.p.u_tr * aux.accel / self.r_kw
+    }
+
+    // ----- outputs ------------------------------------------------------------------------
+
+    fn update_outputs(&mut self) {
+        let f = self.frozen();
+        let (_, aux) = rhs(&self.p, &f, &self.y, 0.0);
+        let (x, v) = (self.y[X], self.y[V]);
+        let m_tb = self.brake.torque();
+        let f_h = if self.stuck && self.mode != RearMode::Hold {
+            let cap = self.f_static() - self.m_fw0 / self.p.r_dw;
+            (self.grade - aux.m_k / self.p.r_dw).clamp(-cap, cap)
+        } else {
+            aux.f_h
+        };
+        let m_fw = if self.stuck {
+            aux.m_k
+        } else {
+            aux.m_k - f.delta * self.p.m_a * self.r_kw * aux.accel
+        };
+        let adhesion_torque = self.p.phi * self.loads.front * self.p.r_dw;
+        self.flags.adhesion_exceeded = aux.m_k.abs() > adhesion_torque;
+        self.flags.creep_law_invalid = aux.m_k.abs() > 0.6 * adhesion_torque;
+        let rest = self.x_a - self.p.static_deformation();
+        let phase = if v < 0.0 {
+            Phase::Rollback
+        } else {
+            match self.mode {
+                RearMode::Hold if self.stuck && (x - rest).abs() <= REST_TOLERANCE => {
+                    Phase::Stationary
+                }
+                RearMode::Hold => Phase::Elastic,
+                RearMode::Roll => Phase::Rolling,
+                RearMode::Slide => Phase::Sliding,
+            }
+        };
+        let hold = self.mode == RearMode::Hold;
+        self.prev_d = if hold { self.x_a - x } else { 0.0 };
+        self.prev_accel = aux.accel;
+        let (engine_rpm, clutch_torque, clutch_locked) = match self.torque {
+            TorqueSource::Engine { clutch, .. } => {
+                (rpm(self.y[WE]), aux.t_c, clutch == Clutch::Locked)
+            }
+            TorqueSource::Held(_) => (0.0, 0.0, self.c_l() > 0.0),
+        };
+        self.out = Outputs {
+            t: self.t,
+            x,
+            v,
+            accel: aux.accel,
+            m_k: aux.m_k,
+            m_fw,
+            f_kw: m_fw / self.r_kw / self.loads.front,
+            f_h,
+            rear_deformation: if hold { f_h / self.p.c_t } else { 0.0 },
+            m_tb,
+            omega_front: v / self.r_kw,
+            omega_rear: if self.mode == RearMode::Roll {
+                v / self.p.r_dh
+            } else {
+                0.0
+            },
+            r_kw: self.r_kw,
+            r_zw: self.loads.front,
+            r_zh: self.loads.rear,
+            rear_mode: self.mode,
+            phase,
+            stuck: self.stuck,
+            engine_rpm,
+            clutch_torque,
+            clutch_locked,
+            flags: self.flags,
+        };
+    }
+}
