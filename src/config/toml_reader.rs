@@ -1,8 +1,8 @@
 //! Reading a TOML file with the position of every key and value kept.
 //!
 //! Owns [`Source`] (a file's path and text, parsed into toml's spanned `DeTable`) and
-//! [`Fields`], a reader over one table that hands out typed values with their spans and
-//! refuses keys nobody asked for. It must not know any vehicle or scenario key: the loaders
+//! [`Fields`], a reader over one table that refuses keys outside a given list and hands out
+//! typed values with their spans. It must not know any vehicle or scenario key: the loaders
 //! say which keys exist. Every error it makes names the file, line, column and full key.
 //!
 //! Written here rather than taken from a crate because serde's derive reports neither the
