@@ -3,5 +3,6 @@
 //!
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
+pub mod config;
 pub mod control;
 pub mod plant;
