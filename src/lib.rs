@@ -3,6 +3,9 @@
 //!
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
+pub mod cli;
 pub mod config;
 pub mod control;
 pub mod plant;
+pub mod report;
+pub mod sim;

@@ -1,15 +1,31 @@
 //! The `hillsim` command line: a thin layer that parses arguments and calls the library.
 
-use clap::Parser;
+use std::process::ExitCode;
 
+use clap::{Parser, Subcommand};
+use tracing_subscriber::EnvFilter;
+
+/// CAN-bus hardware-in-the-loop plant simulator: a heavy truck starting uphill.
 #[derive(Parser)]
-#[command(
-    name = "hillsim",
-    version,
-    about = "CAN-bus HIL plant simulator: a truck starting uphill"
-)]
-struct Cli {}
+#[command(name = "hillsim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-fn main() {
-    let _cli = Cli::parse();
+#[derive(Subcommand)]
+enum Command {
+    /// Run an offline scenario faster than real time; write trace.csv, summary.json, plot.png.
+    Sim(hillsim::cli::sim::SimArgs),
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(EnvFilter::try_from_env("HILLSIM_LOG").unwrap_or_else(|_| "warn".into()))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match &cli.command {
+        Command::Sim(args) => hillsim::cli::sim::run(args),
+    }
 }

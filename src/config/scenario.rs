@@ -96,14 +96,8 @@ pub enum BrakeInput {
     Law { law: BrakeLaw, hold_factor: f64 },
 }
 
-/// The brake laws of SPEC section 10a.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BrakeLaw {
-    /// Release for good once x first reaches e (unsafe, P10).
-    Paper,
-    /// Release only once x has reached e and `M_k >= M_k,roll`.
-    Safe,
-}
+/// The brake laws of SPEC section 10a (the controller's own enum: one list of laws).
+pub use crate::control::brake_law::LawKind as BrakeLaw;
 
 /// Reads and checks a scenario file; a vehicle file it names is read relative to the
 /// scenario's folder.

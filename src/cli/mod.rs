@@ -1,0 +1,6 @@
+//! The subcommands of the `hillsim` binary, each a thin layer from arguments to the library.
+//!
+//! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
+//! logic.
+
+pub mod sim;

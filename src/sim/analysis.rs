@@ -1,0 +1,209 @@
+//! The analysis of a run: events with times and the hill-start figures (issue: summary.json).
+//!
+//! Owns the definitions of the figures a hill-start bench reports: break-away and its torque,
+//! `x = e` reached, every mode change, stick and break-away, the largest roll-back distance and
+//! the time to move off. It is fed every step's outputs and events and must not drive the plant.
+
+use serde::Serialize;
+
+use crate::plant::{EnergyLedger, Event, EventKind, Outputs, Phase, RearMode};
+
+/// A body has moved off once it is this far uphill of its braked rest position [m].
+pub const MOVE_OFF_DISTANCE: f64 = 0.1;
+/// Most events kept in a summary; later ones are counted only.
+const MAX_EVENTS: usize = 10_000;
+
+/// Break-away uphill: when and at which wheel torque.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BreakAway {
+    /// Time [s].
+    pub t_s: f64,
+    /// Wheel torque `M_k` [N m].
+    pub m_k_nm: f64,
+}
+
+/// Entry into a phase.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PhaseEntry {
+    /// Time [s].
+    pub t_s: f64,
+    /// The phase entered.
+    pub phase: Phase,
+}
+
+/// First time each flag was raised [s].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct FlagTimes {
+    /// Drive-wheel adhesion exceeded (P9).
+    pub adhesion_exceeded_s: Option<f64>,
+    /// Eq. 33 out of its validity range (P8).
+    pub creep_law_invalid_s: Option<f64>,
+    /// Engine stalled (offline fuel mode).
+    pub stalled_s: Option<f64>,
+    /// A step held more events than it resolves.
+    pub event_overflow_s: Option<f64>,
+    /// A non-finite input was replaced by 0.
+    pub input_not_finite_s: Option<f64>,
+}
+
+/// The state at the end of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FinalState {
+    /// Time [s].
+    pub t_s: f64,
+    /// Displacement [m].
+    pub x_m: f64,
+    /// Velocity [m/s].
+    pub v_mps: f64,
+    /// Phase.
+    pub phase: Phase,
+    /// Rear axle mode.
+    pub rear_mode: RearMode,
+}
+
+/// Everything `summary.json` holds about a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Static rear tyre deformation `e` [m] (SPEC section 10, figure 1).
+    pub e_m: f64,
+    /// Wheel torque to roll on beyond `e` without brake [N m] (SPEC section 10, figure 4).
+    pub m_k_roll_nm: f64,
+    /// First break-away uphill.
+    pub break_away: Option<BreakAway>,
+    /// First time `x >= e` [s].
+    pub x_reached_e_s: Option<f64>,
+    /// First time the body was [`MOVE_OFF_DISTANCE`] uphill of its rest position [s].
+    pub time_to_move_off_s: Option<f64>,
+    /// Largest distance behind the braked rest position, `max(0, -min x)` [m].
+    pub largest_rollback_m: f64,
+    /// Largest downhill travel from a preceding high point, elastic recoil included [m].
+    pub largest_backward_travel_m: f64,
+    /// Phases in the order they were entered.
+    pub phases: Vec<PhaseEntry>,
+    /// Every event of the plant (mode changes, stick, break-away, clutch), in order.
+    pub events: Vec<Event>,
+    /// Events beyond the number kept.
+    pub events_not_kept: u64,
+    /// Flags.
+    pub flags: FlagTimes,
+    /// End of the run.
+    pub final_state: FinalState,
+    /// Energy ledger (SPEC section 8).
+    pub energy: EnergyLedger,
+}
+
+/// Builds a [`Summary`] from every step of a run.
+#[derive(Debug, Clone)]
+pub struct Analysis {
+    e: f64,
+    m_k_roll: f64,
+    break_away: Option<BreakAway>,
+    x_reached_e: Option<f64>,
+    move_off: Option<f64>,
+    min_x: f64,
+    high_point: f64,
+    backward: f64,
+    phases: Vec<PhaseEntry>,
+    events: Vec<Event>,
+    events_not_kept: u64,
+    flags: FlagTimes,
+    last: Option<Outputs>,
+}
+
+impl Analysis {
+    /// An analysis for a vehicle with static deformation `e` and roll-on torque `m_k_roll`,
+    /// starting from the outputs before the first step.
+    pub fn new(e: f64, m_k_roll: f64, initial: &Outputs) -> Self {
+        let mut a = Analysis {
+            e,
+            m_k_roll,
+            break_away: None,
+            x_reached_e: None,
+            move_off: None,
+            min_x: initial.x,
+            high_point: initial.x,
+            backward: 0.0,
+            phases: Vec::new(),
+            events: Vec::new(),
+            events_not_kept: 0,
+            flags: FlagTimes::default(),
+            last: None,
+        };
+        a.observe(initial, &[]);
+        a
+    }
+
+    /// Takes one step's outputs and events.
+    pub fn observe(&mut self, o: &Outputs, events: &[Event]) {
+        for e in events {
+            if let EventKind::BreakAway { dir, m_k } = e.kind {
+                if dir > 0.0 && self.break_away.is_none() {
+                    self.break_away = Some(BreakAway {
+                        t_s: e.t,
+                        m_k_nm: m_k,
+                    });
+                }
+            }
+            if self.events.len() < MAX_EVENTS {
+                self.events.push(*e);
+            } else {
+                self.events_not_kept += 1;
+            }
+        }
+        if self.x_reached_e.is_none() && o.x >= self.e {
+            self.x_reached_e = Some(o.t);
+        }
+        if self.move_off.is_none() && o.x >= MOVE_OFF_DISTANCE {
+            self.move_off = Some(o.t);
+        }
+        self.min_x = self.min_x.min(o.x);
+        self.high_point = self.high_point.max(o.x);
+        self.backward = self.backward.max(self.high_point - o.x);
+        if self.phases.last().map(|p| p.phase) != Some(o.phase) {
+            self.phases.push(PhaseEntry {
+                t_s: o.t,
+                phase: o.phase,
+            });
+        }
+        let f = &o.flags;
+        let first = |slot: &mut Option<f64>, raised: bool| {
+            if raised && slot.is_none() {
+                *slot = Some(o.t);
+            }
+        };
+        first(&mut self.flags.adhesion_exceeded_s, f.adhesion_exceeded);
+        first(&mut self.flags.creep_law_invalid_s, f.creep_law_invalid);
+        first(&mut self.flags.stalled_s, f.stalled);
+        first(&mut self.flags.event_overflow_s, f.event_overflow);
+        first(&mut self.flags.input_not_finite_s, f.input_not_finite);
+        self.last = Some(*o);
+    }
+
+    /// The summary, with the ledger at the end of the run.
+    pub fn finish(self, energy: EnergyLedger) -> Summary {
+        let last = self
+            .last
+            .expect("Analysis::new observes the initial outputs");
+        Summary {
+            e_m: self.e,
+            m_k_roll_nm: self.m_k_roll,
+            break_away: self.break_away,
+            x_reached_e_s: self.x_reached_e,
+            time_to_move_off_s: self.move_off,
+            largest_rollback_m: (-self.min_x).max(0.0),
+            largest_backward_travel_m: self.backward,
+            phases: self.phases,
+            events: self.events,
+            events_not_kept: self.events_not_kept,
+            flags: self.flags,
+            final_state: FinalState {
+                t_s: last.t,
+                x_m: last.x,
+                v_mps: last.v,
+                phase: last.phase,
+                rear_mode: last.rear_mode,
+            },
+            energy,
+        }
+    }
+}

@@ -1,0 +1,117 @@
+//! The offline closed loop: plant, stimulus tables and brake law, stepped as fast as it goes.
+//!
+//! Owns the order of one offline step (read the stimulus at the step's start, ask the brake law,
+//! step the plant, analyse) and the sampling of output rows. It must not write files: each row
+//! goes to the caller's closure, and the result carries the summary.
+
+use crate::config::{BrakeInput, Drive as DriveSpec, Scenario, TorqueKind};
+use crate::control::brake_law::BrakeLaw;
+use crate::plant::{Drive, Inputs, Outputs, ParamError, Plant};
+
+use super::analysis::{Analysis, Summary};
+
+/// One output row: the plant's outputs and the inputs that produced them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Outputs after the step.
+    pub out: Outputs,
+    /// Brake pressure commanded over the step [bar].
+    pub pressure_bar: f64,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Events, figures and ledger.
+    pub summary: Summary,
+    /// Steps taken.
+    pub steps: u64,
+    /// True when the run ended early because the engine stalled (SPEC section 7).
+    pub stalled: bool,
+}
+
+/// Runs `scenario` to its end (or to an engine stall), handing every output row to `row`.
+pub fn run_scenario(
+    scenario: &Scenario,
+    mut row: impl FnMut(&Sample),
+) -> Result<RunResult, ParamError> {
+    let mut plant = Plant::new(scenario.vehicle.clone())?;
+    let mut law = match &scenario.brake {
+        BrakeInput::Law { law, hold_factor } => {
+            Some(BrakeLaw::new(*law, &scenario.vehicle, *hold_factor))
+        }
+        BrakeInput::Pressure(_) => None,
+    };
+    let dt = scenario.dt_s;
+    let every = scenario.output_every_steps().max(1);
+    let steps = scenario.step_count();
+    let mut analysis = Analysis::new(plant.e(), plant.m_k_roll(), plant.outputs());
+    let initial_pressure = brake_pressure(scenario, &mut law.clone(), 0.0, plant.outputs(), 0.0);
+    row(&Sample {
+        out: *plant.outputs(),
+        pressure_bar: initial_pressure,
+    });
+    let mut taken = 0;
+    let mut stalled = false;
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        let drive = match &scenario.drive {
+            DriveSpec::Torque {
+                kind: TorqueKind::Wheel,
+                table,
+            } => Drive::Wheel(table.eval(t)),
+            DriveSpec::Torque {
+                kind: TorqueKind::Transmission,
+                table,
+            } => Drive::Transmission(table.eval(t)),
+            DriveSpec::Fuel { supply } => Drive::Fuel(*supply),
+        };
+        let seen_torque = match drive {
+            Drive::Wheel(m) => m,
+            Drive::Transmission(t_in) => {
+                crate::plant::drivetrain::wheel_torque(plant.params(), t_in)
+            }
+            Drive::Fuel(_) => plant.outputs().m_k,
+        };
+        let pressure = brake_pressure(scenario, &mut law, t, plant.outputs(), seen_torque);
+        let events = plant.step(
+            &Inputs {
+                drive,
+                brake_pressure_bar: pressure,
+            },
+            dt,
+        );
+        taken += 1;
+        analysis.observe(plant.outputs(), events.as_slice());
+        let last = i + 1 == steps;
+        stalled = plant.outputs().flags.stalled;
+        if (i + 1) % every == 0 || last || stalled {
+            row(&Sample {
+                out: *plant.outputs(),
+                pressure_bar: pressure,
+            });
+        }
+        if stalled {
+            break;
+        }
+    }
+    Ok(RunResult {
+        summary: analysis.finish(plant.ledger()),
+        steps: taken,
+        stalled,
+    })
+}
+
+fn brake_pressure(
+    scenario: &Scenario,
+    law: &mut Option<BrakeLaw>,
+    t: f64,
+    out: &Outputs,
+    m_k: f64,
+) -> f64 {
+    match (&scenario.brake, law) {
+        (_, Some(law)) => law.pressure(out.x, m_k),
+        (BrakeInput::Pressure(table), None) => table.eval(t),
+        (BrakeInput::Law { .. }, None) => unreachable!("a law scenario always has its law"),
+    }
+}
