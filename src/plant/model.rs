@@ -50,6 +50,7 @@ pub struct Plant {
     dir: f64,
     x_a: f64,
     brake: Brake,
+    brake_started: bool,
     torque: TorqueSource,
     engine_started: bool,
     loads: AxleLoads,
@@ -84,6 +85,7 @@ impl Plant {
             dir: 1.0,
             x_a: e,
             brake: Brake::settled(&p, 0.0),
+            brake_started: false,
             torque: TorqueSource::Held(0.0),
             engine_started: false,
             loads,
@@ -210,7 +212,14 @@ impl Plant {
         };
         self.flags.input_not_finite = false;
         let pressure = finite(inputs.brake_pressure_bar, &mut self.flags);
-        self.brake.advance(&self.p, pressure, dt);
+        if self.brake_started {
+            self.brake.advance(&self.p, pressure, dt);
+        } else {
+            // The vehicle stands braked before the first step (SPEC section 1): the brake's lag
+            // starts settled at the first pressure commanded.
+            self.brake = Brake::settled(&self.p, pressure);
+            self.brake_started = true;
+        }
         self.torque = match inputs.drive {
             Drive::Wheel(m) => TorqueSource::Held(finite(m, &mut self.flags)),
             Drive::Transmission(t) => {
