@@ -78,6 +78,42 @@ pub struct Frozen {
     pub grade: f64,
 }
 
+/// Per-interval constants of the right-hand side, precomputed once so that the four RK4
+/// stages do no division.
+#[derive(Debug, Clone, Copy)]
+pub struct Coefficients {
+    inv_r_kw: f64,
+    inv_r_dw: f64,
+    inv_dm: f64,
+    inv_j_e: f64,
+    /// `r_dw - r_kw`.
+    creep: f64,
+    /// `F_h` in ROLL and SLIDE (independent of the state).
+    rear_const: f64,
+    /// `s M_fw0`.
+    s_m_fw0: f64,
+}
+
+impl Frozen {
+    /// The constants of this interval's right-hand side.
+    pub fn coefficients(&self, p: &VehicleParams) -> Coefficients {
+        let rear_const = match self.mode {
+            RearMode::Hold => 0.0,
+            RearMode::Roll => -self.s * (self.m_tb + self.m_fh0) / p.r_dh,
+            RearMode::Slide => -self.s * p.phi * self.r_zh,
+        };
+        Coefficients {
+            inv_r_kw: 1.0 / self.r_kw,
+            inv_r_dw: 1.0 / p.r_dw,
+            inv_dm: 1.0 / (self.delta * p.m_a),
+            inv_j_e: 1.0 / p.j_e,
+            creep: p.r_dw - self.r_kw,
+            rear_const,
+            s_m_fw0: self.s * self.m_fw0,
+        }
+    }
+}
+
 /// Quantities the right-hand side computes on the way, for outputs and events.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Aux {
@@ -102,16 +138,16 @@ pub fn rear_force(p: &VehicleParams, f: &Frozen, x: f64, v: f64) -> f64 {
     }
 }
 
-/// Wheel, clutch and engine torques for the state `y` at `tau` into the interval.
-pub fn torques(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (f64, f64, f64) {
-    match f.torque {
+/// Wheel, clutch and engine torques from `source` for the state `y` at plant time `t`.
+pub fn torques(p: &VehicleParams, source: TorqueSource, y: &State, t: f64) -> (f64, f64, f64) {
+    match source {
         TorqueSource::Held(m_k) => (m_k, 0.0, 0.0),
         TorqueSource::Engine { h, clutch } => {
             let m_e = engine_torque(h, rpm(y[WE]));
             match clutch {
                 Clutch::Locked => (wheel_torque(p, m_e), m_e, m_e),
                 Clutch::Slipping { slip_sign } => {
-                    let t_c = clutch_capacity(f.t0 + tau) * f64::from(slip_sign);
+                    let t_c = clutch_capacity(t) * f64::from(slip_sign);
                     (wheel_torque(p, t_c), t_c, m_e)
                 }
             }
@@ -121,16 +157,23 @@ pub fn torques(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (f64, f64,
 
 /// The right-hand side `dy/dt` at `tau` into the interval, with the auxiliary quantities.
 pub fn rhs(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (State, Aux) {
-    let (m_k, t_c, m_e) = torques(p, f, y, tau);
+    rhs_with(p, f, &f.coefficients(p), y, tau)
+}
+
+fn rhs_with(p: &VehicleParams, f: &Frozen, c: &Coefficients, y: &State, tau: f64) -> (State, Aux) {
+    let (m_k, t_c, m_e) = torques(p, f.torque, y, f.t0 + tau);
     let v = if f.stuck { 0.0 } else { y[V] };
-    let f_h = rear_force(p, f, y[X], v);
+    let f_h = match f.mode {
+        RearMode::Hold => p.c_t * (f.x_a - y[X]) - p.k_t * v,
+        RearMode::Roll | RearMode::Slide => c.rear_const,
+    };
     // Equation of motion (SPEC section 4, eq. 31 with P7).
     let accel = if f.stuck {
         0.0
     } else {
-        ((m_k - f.s * f.m_fw0) / p.r_dw - f.grade + f_h) / (f.delta * p.m_a)
+        ((m_k - c.s_m_fw0) * c.inv_r_dw - f.grade + f_h) * c.inv_dm
     };
-    let w_kw = v / f.r_kw;
+    let w_kw = v * c.inv_r_kw;
     let mut dy = State::zeros();
     dy[X] = v;
     dy[V] = accel;
@@ -139,16 +182,16 @@ pub fn rhs(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (State, Aux) {
         TorqueSource::Engine {
             clutch: Clutch::Locked,
             ..
-        } => p.u_tr * accel / f.r_kw,
-        TorqueSource::Engine { .. } => (m_e - t_c) / p.j_e,
+        } => p.u_tr * accel * c.inv_r_kw,
+        TorqueSource::Engine { .. } => (m_e - t_c) * c.inv_j_e,
     };
     // Energy ledger rates (SPEC section 8).
     let p_in = m_k * w_kw;
     dy[E_IN] = p_in;
     dy[E_ABS] = p_in.abs();
     dy[E_RR] = f.m_fw0 * w_kw.abs();
-    let f_x = (m_k - f.s * f.m_fw0 - f.j_w * accel / f.r_kw) / p.r_dw;
-    dy[E_SLIP] = f_x * (p.r_dw - f.r_kw) * w_kw;
+    let f_x = (m_k - c.s_m_fw0 - f.j_w * accel * c.inv_r_kw) * c.inv_r_dw;
+    dy[E_SLIP] = f_x * c.creep * w_kw;
     match f.mode {
         RearMode::Hold => dy[E_DAMP] = p.k_t * v * v,
         RearMode::Roll | RearMode::Slide => dy[E_REAR] = -f_h * v,
@@ -167,9 +210,10 @@ pub fn rhs(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (State, Aux) {
 
 /// One classical RK4 step of length `h` from `y` (D9).
 pub fn rk4(p: &VehicleParams, f: &Frozen, y: &State, h: f64) -> State {
-    let (k1, _) = rhs(p, f, y, 0.0);
-    let (k2, _) = rhs(p, f, &(y + k1 * (0.5 * h)), 0.5 * h);
-    let (k3, _) = rhs(p, f, &(y + k2 * (0.5 * h)), 0.5 * h);
-    let (k4, _) = rhs(p, f, &(y + k3 * h), h);
+    let c = f.coefficients(p);
+    let (k1, _) = rhs_with(p, f, &c, y, 0.0);
+    let (k2, _) = rhs_with(p, f, &c, &(y + k1 * (0.5 * h)), 0.5 * h);
+    let (k3, _) = rhs_with(p, f, &c, &(y + k2 * (0.5 * h)), 0.5 * h);
+    let (k4, _) = rhs_with(p, f, &c, &(y + k3 * h), h);
     y + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }

@@ -43,6 +43,7 @@ pub struct Plant {
     sin_a: f64,
     cos_a: f64,
     grade: f64,
+    e: f64,
     t: f64,
     y: State,
     mode: RearMode,
@@ -63,6 +64,7 @@ pub struct Plant {
     reference: Reference,
     flags: Flags,
     out: Outputs,
+    events: StepEvents,
 }
 
 impl Plant {
@@ -78,6 +80,7 @@ impl Plant {
             sin_a,
             cos_a,
             grade,
+            e,
             t: 0.0,
             y: State::zeros(),
             mode: RearMode::Hold,
@@ -121,6 +124,7 @@ impl Plant {
                 clutch_locked: false,
                 flags: Flags::default(),
             },
+            events: StepEvents::default(),
             p,
         };
         plant.reference = plant.now_reference();
@@ -144,7 +148,7 @@ impl Plant {
 
     /// Static rear tyre deformation `e` of this vehicle on this slope [m].
     pub fn e(&self) -> f64 {
-        self.p.static_deformation()
+        self.e
     }
 
     /// Wheel torque to roll on beyond `e` without brake, `M_k,roll` (SPEC section 10, fig. 4).
@@ -171,9 +175,14 @@ impl Plant {
         )
     }
 
-    /// Advances the plant by `dt` with `inputs` held over the step, and reports its events.
-    pub fn step(&mut self, inputs: &Inputs, dt: f64) -> StepEvents {
-        let mut ev = StepEvents::default();
+    /// The events of the last step, in order.
+    pub fn events(&self) -> &[Event] {
+        self.events.as_slice()
+    }
+
+    /// Advances the plant by `dt` with `inputs` held over the step, and returns its events.
+    pub fn step(&mut self, inputs: &Inputs, dt: f64) -> &[Event] {
+        self.events.clear();
         self.flags.event_overflow = false;
         self.apply_inputs(inputs, dt);
         self.loads = axle_loads(
@@ -186,17 +195,17 @@ impl Plant {
         self.m_fw0 = self.loads.front * self.p.a_fw;
         self.m_fh0 = self.loads.rear * self.p.a_fh;
         self.refreeze();
-        self.rear_transitions(&mut ev);
+        self.rear_transitions();
         if self.stuck {
-            self.try_break_away(&mut ev);
+            self.try_break_away();
         }
-        self.integrate(dt, &mut ev);
+        self.integrate(dt);
         if !self.stuck && self.y[V].abs() < V_EPS {
-            self.try_stick(&mut ev);
+            self.try_stick();
         }
-        self.clutch_transitions(&mut ev);
+        self.clutch_transitions();
         self.update_outputs();
-        ev
+        self.events.as_slice()
     }
 
     // ----- inputs -------------------------------------------------------------------------
@@ -297,7 +306,7 @@ impl Plant {
     }
 
     fn wheel_torque_now(&self) -> f64 {
-        dynamics::torques(&self.p, &self.frozen(), &self.y, 0.0).0
+        dynamics::torques(&self.p, self.torque, &self.y, self.t).0
     }
 
     /// Sets the rolling radius for the coming interval from the present torque (eq. 33, D2)
@@ -347,8 +356,8 @@ impl Plant {
         }
     }
 
-    fn push(&mut self, ev: &mut StepEvents, kind: EventKind) {
-        if !ev.push(Event { t: self.t, kind }) {
+    fn push(&mut self, kind: EventKind) {
+        if !self.events.push(Event { t: self.t, kind }) {
             self.flags.event_overflow = true;
         }
     }
@@ -365,20 +374,20 @@ impl Plant {
     }
 
     /// Rear transitions that the present inputs and state call for (SPEC section 5).
-    fn rear_transitions(&mut self, ev: &mut StepEvents) {
+    fn rear_transitions(&mut self) {
         for _ in 0..4 {
             let changed = match self.mode {
                 RearMode::Hold => {
                     let f_h = self.spring_force() - self.p.k_t * self.y[V];
                     if f_h.abs() > self.f_hold() {
-                        self.leave_hold(ev);
+                        self.leave_hold();
                         true
                     } else {
                         false
                     }
                 }
                 RearMode::Slide if !self.brake_exceeds_adhesion() => {
-                    self.enter_roll(ev);
+                    self.enter_roll();
                     true
                 }
                 RearMode::Roll if !self.stuck && self.brake_exceeds_adhesion() => {
@@ -387,17 +396,14 @@ impl Plant {
                     // exceed phi R_zh. The rear wheels lock; their spin energy goes into the
                     // brake.
                     self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
-                    self.push(
-                        ev,
-                        EventKind::ModeChange {
-                            from: RearMode::Roll,
-                            to: RearMode::Slide,
-                        },
-                    );
+                    self.push(EventKind::ModeChange {
+                        from: RearMode::Roll,
+                        to: RearMode::Slide,
+                    });
                     true
                 }
                 RearMode::Roll | RearMode::Slide if self.stuck && self.brake.torque() > 0.0 => {
-                    self.enter_hold_stuck(ev)
+                    self.enter_hold_stuck()
                 }
                 _ => false,
             };
@@ -409,25 +415,22 @@ impl Plant {
 
     /// HOLD -> ROLL when the brake is below adhesion, else HOLD -> SLIDE (SPEC section 5). The
     /// tyre's stored energy is released into the contact patch.
-    fn leave_hold(&mut self, ev: &mut StepEvents) {
+    fn leave_hold(&mut self) {
         if self.brake_exceeds_adhesion() {
             self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
-            self.push(
-                ev,
-                EventKind::ModeChange {
-                    from: RearMode::Hold,
-                    to: RearMode::Slide,
-                },
-            );
+            self.push(EventKind::ModeChange {
+                from: RearMode::Hold,
+                to: RearMode::Slide,
+            });
         } else {
-            self.enter_roll(ev);
+            self.enter_roll();
         }
         self.prev_d = 0.0;
     }
 
     /// Entering ROLL (from HOLD or SLIDE) spins the rear wheels up: momentum is conserved,
     /// `v+ = v- delta_before / delta_after`, and the lost kinetic energy is booked (D5).
-    fn enter_roll(&mut self, ev: &mut StepEvents) {
+    fn enter_roll(&mut self) {
         let from = self.mode;
         if from == RearMode::Hold {
             self.book_change(Sink::Rear, |pl| pl.mode = RearMode::Slide);
@@ -438,20 +441,17 @@ impl Plant {
             let after = pl.frozen().delta;
             pl.y[V] *= before / after;
         });
-        self.push(
-            ev,
-            EventKind::ModeChange {
-                from,
-                to: RearMode::Roll,
-            },
-        );
+        self.push(EventKind::ModeChange {
+            from,
+            to: RearMode::Roll,
+        });
     }
 
     /// ROLL or SLIDE -> HOLD when the body sticks with the brake on (SPEC section 5): the new
     /// anchor makes the rear axle carry the static reaction of the stuck body, the force it
     /// carries at that instant, so `F_h` is continuous. Returns false (no change) when the
     /// brake cannot carry that reaction with the drive axle's static friction.
-    fn enter_hold_stuck(&mut self, ev: &mut StepEvents) -> bool {
+    fn enter_hold_stuck(&mut self) -> bool {
         let needed = self.grade - self.wheel_torque_now() / self.p.r_dw;
         let hold = self.f_hold();
         let f_h = needed.clamp(-hold, hold);
@@ -464,13 +464,10 @@ impl Plant {
             pl.x_a = x_a;
             pl.mode = RearMode::Hold;
         });
-        self.push(
-            ev,
-            EventKind::ModeChange {
-                from,
-                to: RearMode::Hold,
-            },
-        );
+        self.push(EventKind::ModeChange {
+            from,
+            to: RearMode::Hold,
+        });
         true
     }
 
@@ -496,15 +493,15 @@ impl Plant {
 
     /// At `v` = 0 (or below `v_eps`): stick when the drive force is within static friction;
     /// otherwise set the direction the body breaks away in. Returns true when stuck.
-    fn try_stick(&mut self, ev: &mut StepEvents) -> bool {
+    fn try_stick(&mut self) -> bool {
         let f_drive = self.f_drive(self.wheel_torque_now());
         if f_drive.abs() <= self.f_static() {
             self.book_change(Sink::Impact, |pl| pl.y[V] = 0.0);
             if !self.stuck {
                 self.stuck = true;
-                self.push(ev, EventKind::Stick);
+                self.push(EventKind::Stick);
             }
-            self.rear_transitions(ev);
+            self.rear_transitions();
             true
         } else {
             self.dir = f_drive.signum();
@@ -512,26 +509,31 @@ impl Plant {
         }
     }
 
-    fn try_break_away(&mut self, ev: &mut StepEvents) {
+    fn try_break_away(&mut self) {
         let m_k = self.wheel_torque_now();
         let f_drive = self.f_drive(m_k);
         if f_drive.abs() > self.f_static() {
             self.stuck = false;
             self.dir = f_drive.signum();
-            self.push(ev, EventKind::BreakAway { dir: self.dir, m_k });
+            self.push(EventKind::BreakAway { dir: self.dir, m_k });
             self.refreeze();
         }
     }
 
     // ----- integration with event localisation (D9) ---------------------------------------
 
-    fn integrate(&mut self, dt: f64, ev: &mut StepEvents) {
+    fn integrate(&mut self, dt: f64) {
         let mut rem = dt;
         for n in 0.. {
             if rem <= 0.0 {
                 break;
             }
             let f = self.frozen();
+            if self.stuck && matches!(f.torque, TorqueSource::Held(_)) {
+                // Stuck with a held torque nothing integrates: every rate is 0.
+                self.t += rem;
+                break;
+            }
             let y0 = self.y;
             let y1 = rk4(&self.p, &f, &y0, rem);
             if self.stuck || n >= MAX_EVENTS_PER_STEP {
@@ -571,11 +573,11 @@ impl Plant {
             rem -= tau;
             if tau_zero <= tau_hold {
                 self.y[V] = 0.0;
-                self.try_stick(ev);
+                self.try_stick();
             } else {
-                self.leave_hold(ev);
+                self.leave_hold();
             }
-            self.rear_transitions(ev);
+            self.rear_transitions();
             self.refreeze();
         }
     }
@@ -597,7 +599,7 @@ impl Plant {
 
     // ----- offline clutch (SPEC section 7) ------------------------------------------------
 
-    fn clutch_transitions(&mut self, ev: &mut StepEvents) {
+    fn clutch_transitions(&mut self) {
         let TorqueSource::Engine { h, clutch } = self.torque else {
             return;
         };
@@ -617,7 +619,7 @@ impl Plant {
                             };
                             pl.y[WE] = pl.p.u_tr * w_kw;
                         });
-                        self.push(ev, EventKind::ClutchLocked);
+                        self.push(EventKind::ClutchLocked);
                     } else if reversed {
                         let slip_sign = -slip_sign;
                         self.torque = TorqueSource::Engine {
@@ -637,13 +639,13 @@ impl Plant {
                             clutch: Clutch::Slipping { slip_sign },
                         };
                     });
-                    self.push(ev, EventKind::ClutchUnlocked);
+                    self.push(EventKind::ClutchUnlocked);
                 }
             }
         }
         if !self.flags.stalled && rpm(self.y[WE]) < STALL_RPM {
             self.flags.stalled = true;
-            self.push(ev, EventKind::Stall);
+            self.push(EventKind::Stall);
         }
     }
 
@@ -683,7 +685,7 @@ impl Plant {
         let adhesion_torque = self.p.phi * self.loads.front * self.p.r_dw;
         self.flags.adhesion_exceeded = aux.m_k.abs() > adhesion_torque;
         self.flags.creep_law_invalid = aux.m_k.abs() > 0.6 * adhesion_torque;
-        let rest = self.x_a - self.p.static_deformation();
+        let rest = self.x_a - self.e;
         let phase = if v < 0.0 {
             Phase::Rollback
         } else {

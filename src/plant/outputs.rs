@@ -173,6 +173,11 @@ impl StepEvents {
         }
     }
 
+    /// Forgets the events, keeping the storage.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
     /// The events.
     pub fn as_slice(&self) -> &[Event] {
         &self.items[..self.len]

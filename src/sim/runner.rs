@@ -74,7 +74,7 @@ pub fn run_scenario(
             Drive::Fuel(_) => plant.outputs().m_k,
         };
         let pressure = brake_pressure(scenario, &mut law, t, plant.outputs(), seen_torque);
-        let events = plant.step(
+        plant.step(
             &Inputs {
                 drive,
                 brake_pressure_bar: pressure,
@@ -82,7 +82,7 @@ pub fn run_scenario(
             dt,
         );
         taken += 1;
-        analysis.observe(plant.outputs(), events.as_slice());
+        analysis.observe(plant.outputs(), plant.events());
         let last = i + 1 == steps;
         stalled = plant.outputs().flags.stalled;
         if (i + 1) % every == 0 || last || stalled {

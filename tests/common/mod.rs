@@ -91,7 +91,7 @@ pub fn run(
             },
             dt,
         );
-        events.extend(ev.as_slice().iter().map(|e| (e.t, e.kind)));
+        events.extend(ev.iter().map(|e| (e.t, e.kind)));
         samples.push(*plant.outputs());
     }
     Run {

@@ -1,0 +1,125 @@
+//! `hillsim sim` end to end: the shipped scenarios run, write their files and move the truck
+//! off; bad scenarios are refused with file, line and exit code 2.
+
+use std::path::Path;
+use std::process::Command;
+
+use hillsim::config::load_scenario;
+use hillsim::sim::run_scenario;
+
+fn hillsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hillsim"))
+}
+
+fn scenario(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+#[test]
+fn paper_scenarios_move_off_with_a_balanced_ledger() {
+    for name in [
+        "paper-fig4a.toml",
+        "paper-fig4b.toml",
+        "wheel-torque-ramp.toml",
+    ] {
+        let s = load_scenario(&scenario(name)).unwrap();
+        let mut rows = 0;
+        let r = run_scenario(&s, |_| rows += 1).unwrap();
+        let sum = &r.summary;
+        assert!(!r.stalled, "{name}: stalled");
+        assert!(sum.time_to_move_off_s.is_some(), "{name}: never moved off");
+        assert!(sum.break_away.is_some() && sum.x_reached_e_s.is_some());
+        assert_eq!(sum.largest_rollback_m, 0.0, "{name}");
+        assert!(sum.energy.residual_rel < 1e-3, "{name}: {:?}", sum.energy);
+        assert!(sum.energy.losses().iter().all(|(_, v)| *v >= 0.0));
+        assert_eq!(rows as u64, s.step_count() / s.output_every_steps() + 1);
+    }
+}
+
+#[test]
+fn fuel_supply_40_percent_climbs_faster_than_15_percent() {
+    let end = |name| {
+        let s = load_scenario(&scenario(name)).unwrap();
+        run_scenario(&s, |_| ()).unwrap().summary.final_state.v_mps
+    };
+    assert!(end("paper-fig4b.toml") > end("paper-fig4a.toml") * 1.2);
+}
+
+#[test]
+fn sim_writes_trace_summary_and_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("fig4a");
+    let status = hillsim()
+        .args([
+            "sim",
+            scenario("paper-fig4a.toml").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&status.stdout);
+    assert!(
+        stdout.contains("ROLLING") && stdout.contains("break-away"),
+        "{stdout}"
+    );
+    let trace = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header = trace.lines().next().unwrap();
+    for col in [
+        "t_s",
+        "x_m",
+        "v_mps",
+        "a_mps2",
+        "Mk_Nm",
+        "Mfw_Nm",
+        "Fh_N",
+        "Mtb_Nm",
+        "omega_front_radps",
+        "omega_rear_radps",
+        "rear_mode",
+        "phase",
+        "Rzw_N",
+        "Rzh_N",
+        "fkw",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "column {col} missing: {header}"
+        );
+    }
+    assert_eq!(trace.lines().count(), 1 + 1 + 1200);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["break_away"]["m_k_nm"].as_f64().unwrap() > 180.0);
+    assert!(summary["energy"]["residual_rel"].as_f64().unwrap() < 1e-3);
+    assert!(summary["events"].as_array().unwrap().len() >= 3);
+    let png = std::fs::read(out.join("plot.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+}
+
+#[test]
+fn a_bad_scenario_is_refused_with_file_line_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "duration_s = 5.0\n[torque]\nkind = \"wheel\"\npoints = [[0, 0], [1, 2]]\n[brake]\nlaw = \"papper\"\n").unwrap();
+    let out = hillsim()
+        .args(["sim", bad.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml:6:"), "{err}");
+    let missing = hillsim()
+        .args(["sim", "no/such/file.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("no/such/file.toml"));
+}
