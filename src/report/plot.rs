@@ -584,9 +584,12 @@ struct AlignedAxes {
     ticks: usize,
 }
 
-/// Target number of intervals of a y axis.
-const Y_INTERVALS: f64 = 6.0;
+/// Fewest and most intervals of the y axes.
+const Y_INTERVALS: std::ops::RangeInclusive<usize> = 4..=10;
 
+/// Chooses one step per axis ({1, 2, 2.5, 5} x 10^k) and a common count of intervals below
+/// and above zero, so that both axes share grid and zero line and as little of either axis as
+/// possible is left empty.
 fn aligned_axes(left: (f64, f64), right: (f64, f64)) -> AlignedAxes {
     // 2 % headroom so that a curve's extreme does not run along the frame.
     let pad = |(lo, hi): (f64, f64)| {
@@ -597,18 +600,59 @@ fn aligned_axes(left: (f64, f64), right: (f64, f64)) -> AlignedAxes {
         )
     };
     let (left, right) = (pad(left), pad(right));
-    let left_step = nice_step((left.1 - left.0) / Y_INTERVALS);
-    let right_step = nice_step((right.1 - right.0) / Y_INTERVALS);
     let count = |a: f64, step: f64| (a / step - 1e-9).ceil().max(0.0);
-    let below = count(-left.0, left_step).max(count(-right.0, right_step));
-    let above = count(left.1, left_step).max(count(right.1, right_step));
-    AlignedAxes {
-        left: (-below * left_step, above * left_step),
-        right: (-below * right_step, above * right_step),
-        left_step,
-        right_step,
-        ticks: (below + above) as usize + 1,
+    let mut best: Option<(f64, AlignedAxes)> = None;
+    for left_step in candidate_steps(left.1 - left.0) {
+        for &right_step in &candidate_steps(right.1 - right.0) {
+            let below = count(-left.0, left_step).max(count(-right.0, right_step));
+            let above = count(left.1, left_step).max(count(right.1, right_step));
+            let n = (below + above) as usize;
+            if !Y_INTERVALS.contains(&n) {
+                continue;
+            }
+            let used = |span: f64, step: f64| span / (n as f64 * step);
+            let empty =
+                2.0 - used(left.1 - left.0, left_step) - used(right.1 - right.0, right_step);
+            // A slight preference for about six intervals among equally full layouts.
+            let cost = empty + 0.01 * (n as f64 - 6.0).abs();
+            if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                let axes = AlignedAxes {
+                    left: (-below * left_step, above * left_step),
+                    right: (-below * right_step, above * right_step),
+                    left_step,
+                    right_step,
+                    ticks: n + 1,
+                };
+                best = Some((cost, axes));
+            }
+        }
     }
+    best.map(|(_, axes)| axes).unwrap_or_else(|| {
+        // Unreachable for finite spans (steps near span/6 always fit), kept total all the same.
+        let (ls, rs) = (
+            nice_step((left.1 - left.0) / 6.0),
+            nice_step((right.1 - right.0) / 6.0),
+        );
+        let below = count(-left.0, ls).max(count(-right.0, rs));
+        let above = count(left.1, ls).max(count(right.1, rs));
+        AlignedAxes {
+            left: (-below * ls, above * ls),
+            right: (-below * rs, above * rs),
+            left_step: ls,
+            right_step: rs,
+            ticks: (below + above) as usize + 1,
+        }
+    })
+}
+
+/// Steps of the form {1, 2, 2.5, 5} x 10^k that divide `span` into 2 to 10 intervals.
+fn candidate_steps(span: f64) -> Vec<f64> {
+    let magnitude = 10f64.powf((span / 10.0).log10().floor());
+    [1.0, 2.0, 2.5, 5.0, 10.0, 20.0, 25.0, 50.0]
+        .into_iter()
+        .map(|m| m * magnitude)
+        .filter(|step| (2.0..=10.0).contains(&(span / step)))
+        .collect()
 }
 
 /// The smallest step of the form {1, 2, 5} x 10^k that is at least `raw`.
@@ -623,12 +667,16 @@ fn nice_step(raw: f64) -> f64 {
 
 /// A tick label with as many decimals as the step needs.
 fn tick_label(value: f64, step: f64) -> String {
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
-    let rounded = if value.abs() < step * 1e-6 {
-        0.0
-    } else {
-        value
-    };
+    // Fewest decimals that write the step exactly (2.5 needs one, 0.25 two).
+    let decimals = (0..=9)
+        .find(|&d| {
+            let scaled = step * 10f64.powi(d);
+            (scaled - scaled.round()).abs() < 1e-6 * scaled.max(1.0)
+        })
+        .unwrap_or(9) as usize;
+    let f = 10f64.powi(decimals as i32);
+    // `+ 0.0` turns a negative zero into zero: no "-0.0" label.
+    let rounded = (value * f).round() / f + 0.0;
     format!("{rounded:.decimals$}")
 }
 
@@ -691,7 +739,7 @@ fn draw(
             y: &s.mk,
             scale: 1.0,
             right: false,
-            width: 4,
+            width: 3,
         },
         Curve {
             label: "M_fw [N m] (left)".into(),
@@ -707,7 +755,7 @@ fn draw(
             y: &s.v,
             scale: lay.v_scale,
             right: true,
-            width: 4,
+            width: 3,
         },
         Curve {
             label: format!("x [m]{} (right)", scale_suffix(lay.x_scale)),
@@ -1028,6 +1076,24 @@ mod tests {
         let intervals = (a.ticks - 1) as f64;
         assert!(((a.left.1 - a.left.0) / a.left_step - intervals).abs() < 1e-9);
         assert!(((a.right.1 - a.right.0) / a.right_step - intervals).abs() < 1e-9);
+    }
+
+    #[test]
+    fn tick_labels_show_the_step_exactly() {
+        assert_eq!(tick_label(2500.0, 2500.0), "2500");
+        assert_eq!(tick_label(2.5, 2.5), "2.5");
+        assert_eq!(tick_label(0.75, 0.25), "0.75");
+        assert_eq!(tick_label(-0.0000001, 0.002), "0.000");
+        assert_eq!(tick_label(0.3, 0.1), "0.3");
+    }
+
+    #[test]
+    fn twin_axes_fill_both_axes_well() {
+        // paper-fig4a-like: M_k to 16.6 kN m, v x10 and x to about 11.
+        let a = aligned_axes((0.0, 16_600.0), (0.0, 10.9));
+        let used = |(lo, hi): (f64, f64), top: f64| top / (hi - lo);
+        assert!(used(a.left, 16_600.0) > 0.85, "{a:?}");
+        assert!(used(a.right, 10.9) > 0.7, "{a:?}");
     }
 
     #[test]
