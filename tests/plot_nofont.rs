@@ -8,6 +8,22 @@ use hillsim::report::plot::{
     write_fig4_png, PlotMarks, FONT_ENV, HEIGHT, MK_COLOUR, V_COLOUR, WIDTH, X_COLOUR,
 };
 use plot_support::{synthetic_start, Picture};
+use std::io::Write;
+use std::sync::{Arc, Mutex};
+
+/// Collects what the tracing subscriber writes.
+#[derive(Clone, Default)]
+struct Capture(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Capture {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
 
 #[test]
 fn without_a_font_the_plot_is_written_without_text() {
@@ -15,8 +31,21 @@ fn without_a_font_the_plot_is_written_without_text() {
     std::env::set_var(FONT_ENV, "none");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("plot.png");
-    write_fig4_png(&path, "no font", &synthetic_start(), &PlotMarks::default())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let log = Capture::default();
+    let sink = log.clone();
+    let subscriber = tracing_subscriber::fmt()
+        .with_writer(move || sink.clone())
+        .with_ansi(false)
+        .finish();
+    tracing::subscriber::with_default(subscriber, || {
+        write_fig4_png(&path, "no font", &synthetic_start(), &PlotMarks::default())
+    })
+    .unwrap_or_else(|e| panic!("{e}"));
+    let log = String::from_utf8(log.0.lock().unwrap().clone()).unwrap();
+    assert!(
+        log.contains("WARN") && log.contains("no usable font found"),
+        "no warning about the missing font; log was: {log:?}"
+    );
     let p = Picture::read(&path);
     assert_eq!((p.width, p.height), (WIDTH, HEIGHT));
     for colour in [MK_COLOUR, V_COLOUR, X_COLOUR] {

@@ -543,7 +543,8 @@ fn motion_scales(v_max: f64, x_max: f64) -> (f64, f64) {
     if ratio <= 10.0 {
         return (1.0, 1.0);
     }
-    let factor = 10f64.powi(ratio.log10().floor() as i32);
+    // At most 10^9: beyond that one of the two is effectively zero and scaling misleads.
+    let factor = 10f64.powi((ratio.log10().floor() as i32).min(9));
     if v_max < x_max {
         (factor, 1.0)
     } else {
@@ -1102,6 +1103,7 @@ mod tests {
         assert_eq!(motion_scales(0.1, 1.5), (10.0, 1.0));
         assert_eq!(motion_scales(1.2, 0.008), (1.0, 100.0));
         assert_eq!(motion_scales(0.0, 3.0), (1.0, 1.0));
+        assert_eq!(motion_scales(1e300, 1e-300), (1.0, 1e9));
     }
 
     #[test]
