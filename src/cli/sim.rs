@@ -11,6 +11,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use crate::config::load_scenario;
+use crate::report::plot::{write_fig4_png, Fig4Series, PlotMarks};
 use crate::report::summary::{digest, write_json, SummaryDoc};
 use crate::report::trace::TraceWriter;
 use crate::sim::run_scenario;
@@ -51,12 +52,13 @@ pub fn run(args: &SimArgs) -> ExitCode {
         }
     };
     let mut write_error = None;
-    let mut rows = Vec::new();
+    let mut series = Fig4Series::default();
     let result = run_scenario(&scenario, |s| {
         if write_error.is_none() {
             write_error = trace.row(s).err();
         }
-        rows.push(*s);
+        let o = &s.out;
+        series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
     });
     let result = match result {
         Ok(r) => r,
@@ -82,11 +84,22 @@ pub fn run(args: &SimArgs) -> ExitCode {
         eprintln!("error: cannot write {}: {e}", summary_path.display());
         return ExitCode::from(1);
     }
+    let plot_path = out.join("plot.png");
+    let title = if scenario.description.is_empty() {
+        scenario.name.clone()
+    } else {
+        format!("{}: {}", scenario.name, scenario.description)
+    };
+    if let Err(e) = write_fig4_png(&plot_path, &title, &series, &PlotMarks::default()) {
+        eprintln!("error: {e}");
+        return ExitCode::from(1);
+    }
     print!("{}", digest(&scenario.name, &result));
     println!(
-        "  wrote {} and {}",
+        "  wrote {}, {} and {}",
         trace_path.display(),
-        summary_path.display()
+        summary_path.display(),
+        plot_path.display()
     );
     ExitCode::SUCCESS
 }
