@@ -138,6 +138,7 @@ pub fn rear_force(p: &VehicleParams, f: &Frozen, x: f64, v: f64) -> f64 {
     }
 }
 
+#[inline]
 /// Wheel, clutch and engine torques from `source` for the state `y` at plant time `t`.
 pub fn torques(p: &VehicleParams, source: TorqueSource, y: &State, t: f64) -> (f64, f64, f64) {
     match source {
