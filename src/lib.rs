@@ -3,4 +3,7 @@
 //!
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
+pub mod cli;
+pub mod codec;
 pub mod plant;
+pub mod ports;

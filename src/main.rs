@@ -3,7 +3,11 @@
 use clap::Parser;
 
 #[derive(Parser)]
-#[command(name = "hillsim", version, about = "CAN-bus HIL plant simulator: a truck starting uphill")]
+#[command(
+    name = "hillsim",
+    version,
+    about = "CAN-bus HIL plant simulator: a truck starting uphill"
+)]
 struct Cli {}
 
 fn main() {

@@ -158,22 +158,42 @@ impl VehicleParams {
         let all = positive.iter().chain(non_negative.iter());
         for &(name, value) in all.clone() {
             if !value.is_finite() {
-                return Err(ParamError { name, value, rule: "must be a finite number" });
+                return Err(ParamError {
+                    name,
+                    value,
+                    rule: "must be a finite number",
+                });
             }
         }
-        for (name, value) in [("alpha_deg", self.alpha_deg), ("b", self.b), ("k_i", self.k_i)] {
+        for (name, value) in [
+            ("alpha_deg", self.alpha_deg),
+            ("b", self.b),
+            ("k_i", self.k_i),
+        ] {
             if !value.is_finite() {
-                return Err(ParamError { name, value, rule: "must be a finite number" });
+                return Err(ParamError {
+                    name,
+                    value,
+                    rule: "must be a finite number",
+                });
             }
         }
         for &(name, value) in &positive {
             if value <= 0.0 {
-                return Err(ParamError { name, value, rule: "must be greater than 0" });
+                return Err(ParamError {
+                    name,
+                    value,
+                    rule: "must be greater than 0",
+                });
             }
         }
         for &(name, value) in &non_negative {
             if value < 0.0 {
-                return Err(ParamError { name, value, rule: "must not be negative" });
+                return Err(ParamError {
+                    name,
+                    value,
+                    rule: "must not be negative",
+                });
             }
         }
         if self.eta_tr > 1.0 {
@@ -191,7 +211,11 @@ impl VehicleParams {
             });
         }
         if self.b <= 0.0 {
-            return Err(ParamError { name: "b", value: self.b, rule: "must be greater than 0" });
+            return Err(ParamError {
+                name: "b",
+                value: self.b,
+                rule: "must be greater than 0",
+            });
         }
         if ((self.a + self.b) - self.wheelbase).abs() > 1e-6 * self.wheelbase {
             return Err(ParamError {
@@ -201,7 +225,11 @@ impl VehicleParams {
             });
         }
         if self.k_i != 0.0 && self.k_i != 1.0 {
-            return Err(ParamError { name: "k_i", value: self.k_i, rule: "must be 0 or 1 (D1)" });
+            return Err(ParamError {
+                name: "k_i",
+                value: self.k_i,
+                rule: "must be 0 or 1 (D1)",
+            });
         }
         // L - d must stay positive (SPEC section 5): d never exceeds the largest tyre
         // deflection the rear axle can carry, phi * G_a / c_t.

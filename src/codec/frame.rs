@@ -1,0 +1,418 @@
+//! The runtime encoder and decoder: frame bytes to physical values and back.
+//!
+//! Owns scaling (factor, offset), rounding, range handling, sign extension, floats and the
+//! multiplexer rules applied per frame, over each signal's compiled `layout`. It must not
+//! allocate or look up names on the decode and encode paths (errors of strict encoding, used by
+//! the command line, may allocate), and knows nothing of files, ports or transports.
+//! The behaviour relative to cantools is listed in the `codec` module documentation.
+
+use super::model::{Message, Signal, ValueKind};
+
+/// What encoding does with a value the signal cannot carry.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EncodeMode {
+    /// Refuse it, as cantools' `strict=True` does: outside `[min, max]`, not representable in
+    /// the bits, NaN, or a missing value for a signal that takes part.
+    Strict,
+    /// Clamp the raw value to the bits (NaN to raw 0); a missing value takes the signal's
+    /// `GenSigStartValue`, else raw 0. Never fails. For the plant's runtime.
+    Saturate,
+}
+
+/// Why a frame could not be decoded. Carries indices, not names, so that the error path of the
+/// runtime does not allocate either.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum DecodeError {
+    /// The frame holds fewer bytes than the message's length.
+    #[error("frame has {got} data bytes, the message needs {need}")]
+    TooShort {
+        /// The message's length.
+        need: usize,
+        /// The frame's data length.
+        got: usize,
+    },
+    /// A multiplexer carries a value that selects nothing.
+    #[error("multiplexer signal #{signal} has value {value}, which selects no signals")]
+    UnknownMultiplexerValue {
+        /// Index of the multiplexer signal in its message.
+        signal: usize,
+        /// Its raw value.
+        value: u64,
+    },
+}
+
+/// Why values could not be encoded (strict mode only).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EncodeError {
+    /// A physical value outside the signal's `[min, max]`.
+    #[error("signal {signal}: value {value} is outside its range [{min}, {max}]")]
+    OutOfRange {
+        /// Signal name.
+        signal: String,
+        /// Value given.
+        value: f64,
+        /// DBC minimum (or -inf).
+        min: f64,
+        /// DBC maximum (or +inf).
+        max: f64,
+    },
+    /// A raw value that the signal's bits cannot hold.
+    #[error("signal {signal}: raw value {raw} does not fit in {size} {kind} bits")]
+    DoesNotFit {
+        /// Signal name.
+        signal: String,
+        /// Raw value after scaling and rounding.
+        raw: f64,
+        /// Bits.
+        size: u32,
+        /// "signed" or "unsigned".
+        kind: &'static str,
+    },
+    /// No value for a signal that takes part in the frame.
+    #[error("signal {signal} needs a value")]
+    Missing {
+        /// Signal name.
+        signal: String,
+    },
+    /// A multiplexer value that selects no signals.
+    #[error("multiplexer {signal}: value {value} selects no signals (known: {known})")]
+    UnknownMultiplexerValue {
+        /// Signal name.
+        signal: String,
+        /// Raw value.
+        value: i128,
+        /// Known values, listed.
+        known: String,
+    },
+    /// The output buffer is shorter than the message.
+    #[error("output buffer has {got} bytes, the message needs {need}")]
+    BufferTooSmall {
+        /// The message's length.
+        need: usize,
+        /// The buffer's length.
+        got: usize,
+    },
+}
+
+/// Sign-extend the low `size` bits of `bits`.
+#[inline]
+fn sign_extend(bits: u64, size: u32) -> i64 {
+    let shift = 64 - size;
+    ((bits << shift) as i64) >> shift
+}
+
+fn in_ranges(ranges: &[(u64, u64)], v: u64) -> bool {
+    ranges.iter().any(|&(lo, hi)| lo <= v && v <= hi)
+}
+
+impl Signal {
+    /// The raw bits of this signal in `data` (which must hold the signal's bytes).
+    #[inline]
+    pub fn bits(&self, data: &[u8]) -> u64 {
+        self.layout.extract(data)
+    }
+
+    /// The raw value of `bits` as a number: sign-extended integer or float.
+    #[inline]
+    pub fn raw_value(&self, bits: u64) -> f64 {
+        match self.kind {
+            ValueKind::Unsigned => bits as f64,
+            ValueKind::Signed => sign_extend(bits, self.size) as f64,
+            ValueKind::Float32 => f64::from(f32::from_bits(bits as u32)),
+            ValueKind::Float64 => f64::from_bits(bits),
+        }
+    }
+
+    /// The raw value of `bits` as an integer (value tables, multiplexers); floats truncate.
+    #[inline]
+    pub fn raw_int(&self, bits: u64) -> i64 {
+        match self.kind {
+            ValueKind::Unsigned => bits as i64,
+            ValueKind::Signed => sign_extend(bits, self.size),
+            ValueKind::Float32 | ValueKind::Float64 => self.raw_value(bits) as i64,
+        }
+    }
+
+    /// Physical value of `bits`: raw * factor + offset.
+    #[inline]
+    pub fn physical(&self, bits: u64) -> f64 {
+        self.raw_value(bits) * self.factor + self.offset
+    }
+
+    /// Value-table name of `bits`, if any.
+    pub fn choice_of_bits(&self, bits: u64) -> Option<&str> {
+        if self.choices.is_empty() {
+            None
+        } else {
+            self.choice(self.raw_int(bits))
+        }
+    }
+
+    /// Bits for a missing value: `GenSigStartValue` (raw), else 0.
+    fn default_bits(&self) -> u64 {
+        match self.start_value {
+            Some(raw) => self.raw_to_bits_saturating(raw),
+            None => 0,
+        }
+    }
+
+    /// Raw (unrounded) value of a physical value.
+    #[inline]
+    fn unrounded_raw(&self, physical: f64) -> f64 {
+        (physical - self.offset) / self.factor
+    }
+
+    /// Bits of a raw value, clamped to what the bits can hold (NaN gives 0).
+    #[inline]
+    fn raw_to_bits_saturating(&self, raw: f64) -> u64 {
+        match self.kind {
+            ValueKind::Float32 => u64::from((raw as f32).to_bits()),
+            ValueKind::Float64 => raw.to_bits(),
+            ValueKind::Unsigned => {
+                let r = raw.round_ties_even();
+                let max = if self.size == 64 {
+                    u64::MAX
+                } else {
+                    (1u64 << self.size) - 1
+                };
+                // `as` saturates at 0 and u64::MAX and maps NaN to 0.
+                (r as u64).min(max)
+            }
+            ValueKind::Signed => {
+                let r = raw.round_ties_even();
+                let lo = -(1i128 << (self.size - 1));
+                let hi = (1i128 << (self.size - 1)) - 1;
+                ((r as i128).clamp(lo, hi) as i64) as u64
+            }
+        }
+    }
+
+    /// Bits of a physical value, clamped to the bits. Never fails.
+    #[inline]
+    pub fn encode_saturating(&self, physical: f64) -> u64 {
+        self.raw_to_bits_saturating(self.unrounded_raw(physical))
+    }
+
+    /// Bits of a physical value, refusing what cantools refuses (see [`EncodeMode::Strict`]).
+    pub fn encode_strict(&self, physical: f64) -> Result<u64, EncodeError> {
+        let raw = self.unrounded_raw(physical);
+        let is_float = matches!(self.kind, ValueKind::Float32 | ValueKind::Float64);
+        let rounded = if is_float { raw } else { raw.round_ties_even() };
+        let in_table = !is_float
+            && rounded.is_finite()
+            && !self.choices.is_empty()
+            && self.choice(rounded as i64).is_some();
+        if !in_table {
+            let tol = self.factor.abs() * 1e-6;
+            let below = self.min.is_some_and(|m| physical < m - tol);
+            let above = self.max.is_some_and(|m| physical > m + tol);
+            if below || above || physical.is_nan() {
+                return Err(EncodeError::OutOfRange {
+                    signal: self.name.clone(),
+                    value: physical,
+                    min: self.min.unwrap_or(f64::NEG_INFINITY),
+                    max: self.max.unwrap_or(f64::INFINITY),
+                });
+            }
+        }
+        if let Some((lo, hi)) = self.raw_range() {
+            let fits = rounded.is_finite() && rounded >= lo as f64 && rounded <= hi as f64;
+            // lo/hi as f64 may round up for 64-bit sizes: check the integer too.
+            let fits = fits && {
+                let r = rounded as i128;
+                r >= lo && r <= hi
+            };
+            if !fits {
+                return Err(EncodeError::DoesNotFit {
+                    signal: self.name.clone(),
+                    raw: rounded,
+                    size: self.size,
+                    kind: if self.kind == ValueKind::Signed {
+                        "signed"
+                    } else {
+                        "unsigned"
+                    },
+                });
+            }
+        }
+        Ok(self.raw_to_bits_saturating(rounded))
+    }
+
+    /// Bits of a physical value in the given mode.
+    #[inline]
+    pub fn encode_value(&self, physical: f64, mode: EncodeMode) -> Result<u64, EncodeError> {
+        match mode {
+            EncodeMode::Saturate => Ok(self.encode_saturating(physical)),
+            EncodeMode::Strict => self.encode_strict(physical),
+        }
+    }
+}
+
+impl Message {
+    /// Whether signal `i` takes part in the frame `data` (its multiplexers select it).
+    #[inline]
+    pub fn is_active(&self, i: usize, data: &[u8]) -> bool {
+        let mut i = i;
+        loop {
+            match &self.signals[i].mux.parent {
+                None => return true,
+                Some((p, ranges)) => {
+                    let parent = &self.signals[*p];
+                    if parent.layout.end_byte > data.len() {
+                        return false;
+                    }
+                    let v = parent.raw_int(parent.bits(data)) as u64;
+                    if !in_ranges(ranges, v) {
+                        return false;
+                    }
+                    i = *p;
+                }
+            }
+        }
+    }
+
+    /// Decode `data`, calling `sink(signal index, raw bits)` for each signal that takes part,
+    /// in file order. Signals that lie past the message's length are skipped (warned at load).
+    pub fn decode_bits(
+        &self,
+        data: &[u8],
+        mut sink: impl FnMut(usize, u64),
+    ) -> Result<(), DecodeError> {
+        if data.len() < self.length {
+            return Err(DecodeError::TooShort {
+                need: self.length,
+                got: data.len(),
+            });
+        }
+        let data = &data[..self.length];
+        if !self.has_mux {
+            for (i, s) in self.signals.iter().enumerate() {
+                if s.layout.end_byte <= data.len() {
+                    sink(i, s.bits(data));
+                }
+            }
+            return Ok(());
+        }
+        for (i, s) in self.signals.iter().enumerate() {
+            if s.mux.is_multiplexer
+                && !s.mux.known_values.is_empty()
+                && s.layout.end_byte <= data.len()
+                && self.is_active(i, data)
+            {
+                let v = s.raw_int(s.bits(data)) as u64;
+                if !in_ranges(&s.mux.known_values, v) {
+                    return Err(DecodeError::UnknownMultiplexerValue {
+                        signal: i,
+                        value: v,
+                    });
+                }
+            }
+        }
+        for (i, s) in self.signals.iter().enumerate() {
+            if s.layout.end_byte <= data.len() && self.is_active(i, data) {
+                sink(i, s.bits(data));
+            }
+        }
+        Ok(())
+    }
+
+    /// Decode `data`, calling `sink(signal index, physical value)` for each signal that takes
+    /// part.
+    #[inline]
+    pub fn decode(&self, data: &[u8], mut sink: impl FnMut(usize, f64)) -> Result<(), DecodeError> {
+        self.decode_bits(data, |i, bits| sink(i, self.signals[i].physical(bits)))
+    }
+
+    /// Bits that signal `i` gets from `value_of` (or its default in saturating mode).
+    fn bits_for(
+        &self,
+        i: usize,
+        mode: EncodeMode,
+        value_of: &impl Fn(usize) -> Option<f64>,
+    ) -> Result<u64, EncodeError> {
+        let s = &self.signals[i];
+        match (value_of(i), mode) {
+            (Some(v), _) => s.encode_value(v, mode),
+            (None, EncodeMode::Saturate) => Ok(s.default_bits()),
+            (None, EncodeMode::Strict) => Err(EncodeError::Missing {
+                signal: s.name.clone(),
+            }),
+        }
+    }
+
+    /// Whether signal `i` takes part when the signals have the values `value_of` gives.
+    pub fn is_active_with(
+        &self,
+        i: usize,
+        mode: EncodeMode,
+        value_of: &impl Fn(usize) -> Option<f64>,
+    ) -> Result<bool, EncodeError> {
+        let mut i = i;
+        loop {
+            match &self.signals[i].mux.parent {
+                None => return Ok(true),
+                Some((p, ranges)) => {
+                    let parent = &self.signals[*p];
+                    let bits = self.bits_for(*p, mode, value_of)?;
+                    let v = parent.raw_int(bits) as u64;
+                    if !in_ranges(ranges, v) {
+                        return Ok(false);
+                    }
+                    i = *p;
+                }
+            }
+        }
+    }
+
+    /// Encode into `out[..length]` the values `value_of(signal index)` gives, for the signals
+    /// that take part; returns the frame length. `out` is zeroed first (unused bits are 0).
+    pub fn encode(
+        &self,
+        out: &mut [u8],
+        mode: EncodeMode,
+        value_of: impl Fn(usize) -> Option<f64>,
+    ) -> Result<usize, EncodeError> {
+        if out.len() < self.length {
+            return Err(EncodeError::BufferTooSmall {
+                need: self.length,
+                got: out.len(),
+            });
+        }
+        let out = &mut out[..self.length];
+        out.fill(0);
+        for (i, s) in self.signals.iter().enumerate() {
+            if s.layout.end_byte > self.length {
+                continue;
+            }
+            if self.has_mux && !self.is_active_with(i, mode, &value_of)? {
+                continue;
+            }
+            let bits = self.bits_for(i, mode, &value_of)?;
+            if mode == EncodeMode::Strict && s.mux.is_multiplexer && !s.mux.known_values.is_empty()
+            {
+                let v = s.raw_int(bits);
+                if !in_ranges(&s.mux.known_values, v as u64) {
+                    return Err(EncodeError::UnknownMultiplexerValue {
+                        signal: s.name.clone(),
+                        value: i128::from(v),
+                        known: s
+                            .mux
+                            .known_values
+                            .iter()
+                            .map(|(a, b)| {
+                                if a == b {
+                                    a.to_string()
+                                } else {
+                                    format!("{a}-{b}")
+                                }
+                            })
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    });
+                }
+            }
+            s.layout.insert(out, bits);
+        }
+        Ok(self.length)
+    }
+}

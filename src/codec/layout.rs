@@ -1,0 +1,181 @@
+//! Where a signal's bits lie in a frame, compiled once at load.
+//!
+//! Owns the translation of a DBC start bit, size and byte order into a byte range, a shift and
+//! a mask, and the extraction and insertion of raw bit patterns with them. It must not know
+//! about factors, offsets, value tables or multiplexing (that is `frame`), nor about files.
+//!
+//! Numbering: Intel (little-endian) signals count bit `i` as bit `i % 8` of byte `i / 8` and
+//! grow upwards from the start bit (the least significant bit). Motorola (big-endian) signals
+//! give the most significant bit in the same numbering and grow towards the following bytes;
+//! in "network order" (bit 0 is the most significant bit of byte 0) that bit is
+//! `8 * (start / 8) + 7 - start % 8`, and the signal occupies the `size` network bits after it.
+
+/// Byte order of a signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ByteOrder {
+    /// Intel, `@1` in a DBC file.
+    LittleEndian,
+    /// Motorola, `@0` in a DBC file.
+    BigEndian,
+}
+
+/// Compiled position of one signal: at most 9 bytes (64 bits at any bit offset).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// First byte touched.
+    pub first_byte: usize,
+    /// One past the last byte touched: a frame shorter than this cannot hold the signal.
+    pub end_byte: usize,
+    /// Right shift from the assembled bytes to the signal's least significant bit.
+    shift: u32,
+    /// `size` low bits set.
+    mask: u64,
+    order: ByteOrder,
+}
+
+impl Layout {
+    /// Compile a layout; `size` must be 1 to 64.
+    pub fn new(start_bit: u32, size: u32, order: ByteOrder) -> Layout {
+        debug_assert!((1..=64).contains(&size));
+        let mask = if size == 64 {
+            u64::MAX
+        } else {
+            (1u64 << size) - 1
+        };
+        match order {
+            ByteOrder::LittleEndian => {
+                let first = start_bit / 8;
+                let last = (start_bit + size - 1) / 8;
+                Layout {
+                    first_byte: first as usize,
+                    end_byte: last as usize + 1,
+                    shift: start_bit % 8,
+                    mask,
+                    order,
+                }
+            }
+            ByteOrder::BigEndian => {
+                let msb = network_bit(start_bit);
+                let first = msb / 8;
+                let last = (msb + size - 1) / 8;
+                let n_bytes = last - first + 1;
+                Layout {
+                    first_byte: first as usize,
+                    end_byte: last as usize + 1,
+                    shift: 8 * n_bytes - (msb % 8) - size,
+                    mask,
+                    order,
+                }
+            }
+        }
+    }
+
+    /// The bits of the signal as an unsigned pattern. `data` must hold `end_byte` bytes.
+    #[inline]
+    pub fn extract(&self, data: &[u8]) -> u64 {
+        let bytes = &data[self.first_byte..self.end_byte];
+        let acc: u128 = match self.order {
+            ByteOrder::LittleEndian => {
+                let mut acc = 0u128;
+                for (i, b) in bytes.iter().enumerate() {
+                    acc |= u128::from(*b) << (8 * i);
+                }
+                acc
+            }
+            ByteOrder::BigEndian => {
+                let mut acc = 0u128;
+                for b in bytes {
+                    acc = (acc << 8) | u128::from(*b);
+                }
+                acc
+            }
+        };
+        ((acc >> self.shift) as u64) & self.mask
+    }
+
+    /// OR the low `size` bits of `raw` into `data`. `data` must hold `end_byte` bytes.
+    #[inline]
+    pub fn insert(&self, data: &mut [u8], raw: u64) {
+        let bytes = &mut data[self.first_byte..self.end_byte];
+        let mut v = u128::from(raw & self.mask) << self.shift;
+        match self.order {
+            ByteOrder::LittleEndian => {
+                for b in bytes.iter_mut() {
+                    *b |= v as u8;
+                    v >>= 8;
+                }
+            }
+            ByteOrder::BigEndian => {
+                for b in bytes.iter_mut().rev() {
+                    *b |= v as u8;
+                    v >>= 8;
+                }
+            }
+        }
+    }
+
+    /// Mask of the signal's bits as a set of (byte index, bit mask) pairs, for overlap checks.
+    pub fn byte_masks(&self) -> impl Iterator<Item = (usize, u8)> + '_ {
+        let mut scratch = [0u8; 9];
+        let n = self.end_byte - self.first_byte;
+        let shifted = Layout {
+            first_byte: 0,
+            end_byte: n,
+            ..*self
+        };
+        shifted.insert(&mut scratch[..n], u64::MAX);
+        (0..n).map(move |i| (self.first_byte + i, scratch[i]))
+    }
+}
+
+/// Network-order (MSB-first) bit number of a DBC sawtooth bit number.
+pub fn network_bit(start_bit: u32) -> u32 {
+    8 * (start_bit / 8) + 7 - start_bit % 8
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intel_signal_across_bytes() {
+        // 12 bits from bit 4: low nibble of the value in the high nibble of byte 0.
+        let l = Layout::new(4, 12, ByteOrder::LittleEndian);
+        let mut d = [0u8; 8];
+        l.insert(&mut d, 0xABC);
+        assert_eq!(d[..2], [0xC0, 0xAB]);
+        assert_eq!(l.extract(&d), 0xABC);
+    }
+
+    #[test]
+    fn motorola_signal_across_bytes() {
+        // Motorola 12 bits with MSB at bit 7 of byte 0: 0xABC -> AB C0.
+        let l = Layout::new(7, 12, ByteOrder::BigEndian);
+        let mut d = [0u8; 8];
+        l.insert(&mut d, 0xABC);
+        assert_eq!(d[..2], [0xAB, 0xC0]);
+        assert_eq!(l.extract(&d), 0xABC);
+        // MSB at bit 3 of byte 0, 8 bits: lower nibble of byte 0 and upper nibble of byte 1.
+        let l = Layout::new(3, 8, ByteOrder::BigEndian);
+        let mut d = [0u8; 2];
+        l.insert(&mut d, 0x5A);
+        assert_eq!(d, [0x05, 0xA0]);
+    }
+
+    #[test]
+    fn full_width_at_odd_offset_spans_nine_bytes() {
+        let l = Layout::new(3, 64, ByteOrder::LittleEndian);
+        assert_eq!(l.end_byte - l.first_byte, 9);
+        let mut d = [0u8; 9];
+        l.insert(&mut d, 0x8123_4567_89AB_CDEF);
+        assert_eq!(l.extract(&d), 0x8123_4567_89AB_CDEF);
+        assert_eq!(d[0], 0xEF << 3);
+    }
+
+    #[test]
+    fn byte_masks_cover_exactly_the_signal() {
+        let l = Layout::new(7, 12, ByteOrder::BigEndian);
+        let m: Vec<_> = l.byte_masks().collect();
+        assert_eq!(m, vec![(0, 0xFF), (1, 0xF0)]);
+    }
+}
