@@ -1,29 +1,30 @@
 //! Every file of `../shared/dbc-corpus/cantools/` loads, or is refused with a clear error
 //! (file:line:column and what was expected); none panics.
 
+mod codec_common;
+
 use std::path::PathBuf;
 
 use hillsim::codec::load_file;
 
 /// Files refused, each with why. Everything else must load.
-const REFUSED: &[(&str, &str)] = &[];
-
-fn corpus_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/dbc-corpus/cantools");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "SKIPPED: ../shared/dbc-corpus not found at {}; the corpus test did not run",
-            d.display()
-        );
-        None
-    }
-}
+/// cantools refuses both too; `can-dbc` alone would silently truncate the standard ID.
+const REFUSED: &[(&str, &str)] = &[
+    (
+        "issue_199.dbc",
+        "standard frame ID 0x10630000 has more than 11 bits",
+    ),
+    (
+        "issue_199_extended.dbc",
+        "extended frame ID 0x7FFFFFFF has more than 29 bits",
+    ),
+];
 
 #[test]
 fn every_corpus_file_loads_or_is_refused_clearly() {
-    let Some(dir) = corpus_dir() else { return };
+    let Some(dir) = codec_common::corpus_dir("the corpus test") else {
+        return;
+    };
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -50,6 +51,8 @@ fn every_corpus_file_loads_or_is_refused_clearly() {
             )),
             (Ok(Err(e)), Some(_)) => {
                 eprintln!("{name}: refused as expected: {e}");
+                let why = expected_refusal.unwrap().1;
+                assert!(e.message.contains(why), "{name}: {e} should say {why}");
                 assert!(e.line >= 1 && e.column >= 1, "{e}");
                 assert!(e.to_string().starts_with(&f.display().to_string()), "{e}");
             }

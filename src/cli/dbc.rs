@@ -1,1 +1,492 @@
-pub fn run() {}
+//! `hillsim dbc check|decode|encode`: the codec on the command line, as cantools and can-utils.
+//!
+//! Owns the subcommand's arguments, the `cansend`/`candump` frame syntax (`ID#HEX`,
+//! `ID##<flags>HEX`, `(ts) iface ID#HEX`) and the text and JSON output. It must not hold codec
+//! logic: loading, encoding and decoding are `crate::codec`'s.
+//!
+//! Exit codes: 0 success; 1 some frames could not be decoded (each is reported, the rest are
+//! decoded); 2 a DBC file that cannot be loaded, an unknown message or signal, a value that
+//! cannot be encoded, or a malformed frame argument.
+
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Subcommand};
+use serde_json::json;
+
+use crate::codec::model::Multiplexing;
+use crate::codec::suggest::did_you_mean;
+use crate::codec::{load_file, CanId, Database, EncodeMode, Message};
+
+/// Arguments of `hillsim dbc`.
+#[derive(Debug, Args)]
+pub struct DbcArgs {
+    #[command(subcommand)]
+    command: DbcCommand,
+}
+
+#[derive(Debug, Subcommand)]
+enum DbcCommand {
+    /// Load a DBC file, list its messages and signals with cycle times, print warnings.
+    Check {
+        /// The DBC file.
+        file: PathBuf,
+    },
+    /// Decode frames given as ID#HEX, or candump log lines "(ts) iface ID#HEX" on stdin.
+    Decode {
+        /// The DBC file.
+        file: PathBuf,
+        /// Frames (cansend syntax); none: read candump lines from standard input.
+        frames: Vec<String>,
+        /// One JSON object per frame instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Encode a message from SIGNAL=VALUE pairs and print it as ID#HEX (cansend syntax).
+    /// Signals not given take their GenSigStartValue (else raw 0); values may be value-table
+    /// names. Values outside the signal's range are refused, as cantools does.
+    Encode {
+        /// The DBC file.
+        file: PathBuf,
+        /// Message name.
+        message: String,
+        /// SIGNAL=VALUE pairs.
+        assignments: Vec<String>,
+    },
+}
+
+/// Run `hillsim dbc ...`.
+pub fn run(args: DbcArgs) -> ExitCode {
+    let file = match &args.command {
+        DbcCommand::Check { file }
+        | DbcCommand::Decode { file, .. }
+        | DbcCommand::Encode { file, .. } => file,
+    };
+    let db = match load_file(file) {
+        Ok(db) => db,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match args.command {
+        DbcCommand::Check { .. } => check(&db),
+        DbcCommand::Decode { frames, json, .. } => decode(&db, &frames, json),
+        DbcCommand::Encode {
+            message,
+            assignments,
+            ..
+        } => match encode(&db, &message, &assignments) {
+            Ok(line) => {
+                println!("{line}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+    }
+}
+
+fn fmt_range(min: Option<f64>, max: Option<f64>) -> String {
+    match (min, max) {
+        (Some(a), Some(b)) => format!("[{a}, {b}]"),
+        _ => "[-]".to_string(),
+    }
+}
+
+fn check(db: &Database) -> ExitCode {
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
+        "{}: {} messages, {} nodes, {} warnings",
+        db.source,
+        db.messages.len(),
+        db.nodes.len(),
+        db.warnings.len()
+    );
+    for m in &db.messages {
+        let cycle = m
+            .cycle_time_ms
+            .map_or_else(|| "on event".to_string(), |c| format!("{c} ms"));
+        let _ = writeln!(
+            out,
+            "{} {}  {} bytes{}  {}  from {} to {}",
+            m.id,
+            m.name,
+            m.length,
+            if m.is_fd { " FD" } else { "" },
+            cycle,
+            if m.senders.is_empty() {
+                "-".to_string()
+            } else {
+                m.senders.join(",")
+            },
+            if m.receivers.is_empty() {
+                "-".to_string()
+            } else {
+                m.receivers.join(",")
+            },
+        );
+        for s in &m.signals {
+            let mux = if s.mux.is_multiplexer {
+                " multiplexer"
+            } else {
+                ""
+            };
+            let sel = match &s.mux.parent {
+                Some((p, ids)) => format!(
+                    " when {} in {}",
+                    m.signals[*p].name,
+                    if ids.is_empty() {
+                        "(never)".to_string()
+                    } else {
+                        Multiplexing::format_ranges(ids)
+                    }
+                ),
+                None => String::new(),
+            };
+            let _ = writeln!(
+                out,
+                "    {}  {}|{}@{}{} {:?}  ({}, {})  {}  \"{}\"{}{}{}",
+                s.name,
+                s.start_bit,
+                s.size,
+                if s.byte_order == crate::codec::ByteOrder::LittleEndian {
+                    1
+                } else {
+                    0
+                },
+                if s.kind == crate::codec::ValueKind::Signed {
+                    '-'
+                } else {
+                    '+'
+                },
+                s.kind,
+                s.factor,
+                s.offset,
+                fmt_range(s.min, s.max),
+                s.unit,
+                mux,
+                sel,
+                if s.choices.is_empty() {
+                    String::new()
+                } else {
+                    format!("  {} values", s.choices.len())
+                }
+            );
+        }
+    }
+    for w in &db.warnings {
+        let _ = writeln!(out, "warning: {}: {w}", db.source);
+    }
+    ExitCode::SUCCESS
+}
+
+/// A parsed frame: identifier, data, FD flag.
+#[derive(Debug, PartialEq)]
+pub struct Frame {
+    /// Identifier.
+    pub id: CanId,
+    /// Data bytes.
+    pub data: Vec<u8>,
+    /// Written as `ID##<flags>...`.
+    pub fd: bool,
+}
+
+/// Parse `ID#HEX`, `ID##<flags>HEX` (cansend syntax; 8 ID digits mean an extended ID; dots
+/// between bytes are allowed).
+pub fn parse_frame(text: &str) -> Result<Frame, String> {
+    let (id_text, rest) = text
+        .split_once('#')
+        .ok_or_else(|| format!("\"{text}\": expected ID#HEX"))?;
+    let id_ok =
+        !id_text.is_empty() && id_text.len() <= 8 && id_text.chars().all(|c| c.is_ascii_hexdigit());
+    if !id_ok {
+        return Err(format!(
+            "\"{text}\": expected a hex CAN ID of 3 (standard) or 8 (extended) digits before '#'"
+        ));
+    }
+    let raw = u32::from_str_radix(id_text, 16).map_err(|e| format!("\"{text}\": {e}"))?;
+    let extended = id_text.len() == 8 || raw > 0x7FF;
+    if extended && raw > 0x1FFF_FFFF {
+        return Err(format!("\"{text}\": extended ID above 0x1FFFFFFF"));
+    }
+    let (fd, hex) = match rest.strip_prefix('#') {
+        Some(r) => {
+            let mut chars = r.chars();
+            match chars.next() {
+                Some(c) if c.is_ascii_hexdigit() => (true, chars.as_str()),
+                _ => return Err(format!("\"{text}\": expected a flags digit after '##'")),
+            }
+        }
+        None => (false, rest),
+    };
+    if hex.eq_ignore_ascii_case("R") || hex.starts_with(['R', 'r']) {
+        return Err(format!("\"{text}\": remote frames carry no data to decode"));
+    }
+    let digits: String = hex.chars().filter(|c| *c != '.').collect();
+    if !digits.len().is_multiple_of(2) || !digits.chars().all(|c| c.is_ascii_hexdigit()) {
+        return Err(format!(
+            "\"{text}\": expected data as pairs of hex digits after '#'"
+        ));
+    }
+    let data: Vec<u8> = (0..digits.len() / 2)
+        .map(|i| u8::from_str_radix(&digits[2 * i..2 * i + 2], 16).unwrap_or(0))
+        .collect();
+    if data.len() > 64 || (!fd && data.len() > 8) {
+        return Err(format!(
+            "\"{text}\": {} data bytes is too many for a {} frame",
+            data.len(),
+            if fd { "CAN FD" } else { "classic CAN" }
+        ));
+    }
+    Ok(Frame {
+        id: CanId { id: raw, extended },
+        data,
+        fd,
+    })
+}
+
+/// Format a frame as `cansend` takes it.
+pub fn format_frame(id: CanId, data: &[u8], fd: bool) -> String {
+    let hex: String = data.iter().map(|b| format!("{b:02X}")).collect();
+    if fd {
+        format!("{id}##0{hex}")
+    } else {
+        format!("{id}#{hex}")
+    }
+}
+
+fn signal_values(m: &Message, data: &[u8]) -> Result<Vec<(usize, u64)>, String> {
+    let mut out = Vec::new();
+    m.decode_bits(data, |i, bits| out.push((i, bits)))
+        .map_err(|e| match e {
+            crate::codec::DecodeError::UnknownMultiplexerValue { signal, value } => format!(
+                "multiplexer {} has value {value}, which selects no signals",
+                m.signals[signal].name
+            ),
+            other => other.to_string(),
+        })?;
+    Ok(out)
+}
+
+fn decode_line(db: &Database, frame: &Frame, ts: Option<&str>, json: bool) -> (String, bool) {
+    let prefix = ts.map_or(String::new(), |t| format!("{t} "));
+    let Some(m) = db.message_by_id(frame.id) else {
+        return if json {
+            (
+                json!({"timestamp": ts, "id": frame.id.to_string(), "error": "unknown ID"})
+                    .to_string(),
+                false,
+            )
+        } else {
+            (format!("{prefix}{} unknown ID", frame.id), false)
+        };
+    };
+    match signal_values(m, &frame.data) {
+        Err(e) => {
+            if json {
+                (
+                    json!({"timestamp": ts, "id": frame.id.to_string(), "message": m.name, "error": e})
+                        .to_string(),
+                    false,
+                )
+            } else {
+                (
+                    format!("{prefix}{} {}: error: {e}", frame.id, m.name),
+                    false,
+                )
+            }
+        }
+        Ok(values) if json => {
+            let mut signals = serde_json::Map::new();
+            for (i, bits) in values {
+                let s = &m.signals[i];
+                let mut o =
+                    json!({"value": s.physical(bits), "raw": s.raw_value(bits), "unit": s.unit});
+                if let Some(c) = s.choice_of_bits(bits) {
+                    o["choice"] = json!(c);
+                }
+                signals.insert(s.name.clone(), o);
+            }
+            (
+                json!({"timestamp": ts, "id": frame.id.to_string(), "message": m.name, "signals": signals})
+                    .to_string(),
+                true,
+            )
+        }
+        Ok(values) => {
+            let parts: Vec<String> = values
+                .into_iter()
+                .map(|(i, bits)| {
+                    let s = &m.signals[i];
+                    match s.choice_of_bits(bits) {
+                        Some(c) => format!("{}={c}", s.name),
+                        None if s.unit.is_empty() => format!("{}={}", s.name, s.physical(bits)),
+                        None => format!("{}={} {}", s.name, s.physical(bits), s.unit),
+                    }
+                })
+                .collect();
+            (
+                format!("{prefix}{} {}: {}", frame.id, m.name, parts.join(", ")),
+                true,
+            )
+        }
+    }
+}
+
+fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
+    let mut out = std::io::stdout().lock();
+    let mut failed = 0usize;
+    if !frames.is_empty() {
+        let mut parsed = Vec::new();
+        for f in frames {
+            match parse_frame(f) {
+                Ok(fr) => parsed.push(fr),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            }
+        }
+        for fr in &parsed {
+            let (line, ok) = decode_line(db, fr, None, json);
+            failed += usize::from(!ok);
+            let _ = writeln!(out, "{line}");
+        }
+    } else {
+        let stdin = std::io::stdin();
+        for (n, line) in stdin.lock().lines().enumerate() {
+            let Ok(line) = line else { break };
+            let trimmed = line.trim();
+            if trimmed.is_empty() {
+                continue;
+            }
+            let ts = trimmed
+                .starts_with('(')
+                .then(|| trimmed.split_whitespace().next())
+                .flatten();
+            let Some(token) = trimmed.split_whitespace().find(|t| t.contains('#')) else {
+                eprintln!("stdin:{}: no ID#HEX frame in \"{trimmed}\"", n + 1);
+                failed += 1;
+                continue;
+            };
+            match parse_frame(token) {
+                Ok(fr) => {
+                    let (text, ok) = decode_line(db, &fr, ts, json);
+                    failed += usize::from(!ok);
+                    let _ = writeln!(out, "{text}");
+                }
+                Err(e) => {
+                    eprintln!("stdin:{}: {e}", n + 1);
+                    failed += 1;
+                }
+            }
+        }
+    }
+    if failed > 0 {
+        eprintln!("{failed} frame(s) could not be decoded");
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+/// Encode `message` from `SIGNAL=VALUE` assignments into a `cansend` line.
+pub fn encode(db: &Database, message: &str, assignments: &[String]) -> Result<String, String> {
+    let m = db.message_by_name(message).ok_or_else(|| {
+        format!(
+            "no message {message} in {}{}",
+            db.source,
+            did_you_mean(message, db.messages.iter().map(|m| m.name.as_str()))
+        )
+    })?;
+    let mut given: Vec<Option<f64>> = vec![None; m.signals.len()];
+    for a in assignments {
+        let (name, value) = a
+            .split_once('=')
+            .ok_or_else(|| format!("\"{a}\": expected SIGNAL=VALUE"))?;
+        let i = m.signal_index(name).ok_or_else(|| {
+            format!(
+                "message {} has no signal {name}{}",
+                m.name,
+                did_you_mean(name, m.signals.iter().map(|s| s.name.as_str()))
+            )
+        })?;
+        let s = &m.signals[i];
+        let v = match value.trim().parse::<f64>() {
+            Ok(v) => v,
+            Err(_) => match s.choice_value(value.trim()) {
+                Some(raw) => raw as f64 * s.factor + s.offset,
+                None => {
+                    return Err(format!(
+                        "signal {name}: \"{value}\" is neither a number nor one of its values{}",
+                        did_you_mean(value, s.choices.iter().map(|(_, n)| n.as_str()))
+                    ))
+                }
+            },
+        };
+        s.encode_strict(v).map_err(|e| e.to_string())?;
+        given[i] = Some(v);
+    }
+    let value_of = |i: usize| given[i];
+    for (i, s) in m.signals.iter().enumerate() {
+        let active = m
+            .is_active_with(i, EncodeMode::Saturate, &value_of)
+            .map_err(|e| e.to_string())?;
+        if given[i].is_some() && !active {
+            let (p, _) = s.mux.parent.as_ref().map_or((0, ()), |(p, _)| (*p, ()));
+            return Err(format!(
+                "signal {} is not selected by the value of multiplexer {}",
+                s.name, m.signals[p].name
+            ));
+        }
+        if active && s.mux.is_multiplexer && !s.mux.known_values.is_empty() {
+            let bits = s.encode_saturating(given[i].unwrap_or(s.offset));
+            let v = s.raw_int(bits) as u64;
+            if !s.mux.known_values.iter().any(|&(a, b)| a <= v && v <= b) {
+                return Err(format!(
+                    "multiplexer {}: value {v} selects no signals",
+                    s.name
+                ));
+            }
+        }
+    }
+    let mut out = vec![0u8; m.length];
+    m.encode(&mut out, EncodeMode::Saturate, value_of)
+        .map_err(|e| e.to_string())?;
+    Ok(format_frame(m.id, &out, m.is_fd))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_syntax() {
+        let f = parse_frame("100#E803000000000005").unwrap();
+        assert_eq!(f.id, CanId::standard(0x100));
+        assert_eq!(f.data.len(), 8);
+        assert!(!f.fd);
+        let f = parse_frame("18FEF100#01.02").unwrap();
+        assert_eq!(f.id, CanId::extended(0x18FE_F100));
+        assert_eq!(f.data, vec![1, 2]);
+        let f = parse_frame("123##1AABB").unwrap();
+        assert!(f.fd);
+        assert_eq!(f.data, vec![0xAA, 0xBB]);
+        for bad in ["100", "xyz#00", "100#0", "100#GG", "123456789#00", "100#R"] {
+            assert!(parse_frame(bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            format_frame(CanId::extended(0x1234), &[1, 2], false),
+            "00001234#0102"
+        );
+        assert_eq!(
+            format_frame(CanId::standard(0x12), &[0xAB], true),
+            "012##0AB"
+        );
+    }
+}

@@ -6,7 +6,7 @@
 //! the command line, may allocate), and knows nothing of files, ports or transports.
 //! The behaviour relative to cantools is listed in the `codec` module documentation.
 
-use super::model::{Message, Signal, ValueKind};
+use super::model::{Message, Multiplexing, Signal, ValueKind};
 
 /// What encoding does with a value the signal cannot carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -395,19 +395,7 @@ impl Message {
                     return Err(EncodeError::UnknownMultiplexerValue {
                         signal: s.name.clone(),
                         value: i128::from(v),
-                        known: s
-                            .mux
-                            .known_values
-                            .iter()
-                            .map(|(a, b)| {
-                                if a == b {
-                                    a.to_string()
-                                } else {
-                                    format!("{a}-{b}")
-                                }
-                            })
-                            .collect::<Vec<_>>()
-                            .join(", "),
+                        known: Multiplexing::format_ranges(&s.mux.known_values),
                     });
                 }
             }

@@ -233,6 +233,9 @@ fn is_placeholder(node: &str) -> bool {
     matches!(node, "" | "Vector__XXX" | "VectorXXX" | "VECTOR__XXX")
 }
 
+/// The pseudo-message CANdb++ keeps unassigned signals in; dropped, as cantools does.
+const INDEPENDENT_SIGNALS: &str = "VECTOR__INDEPENDENT_SIG_MSG";
+
 /// A multiplexer's name and the value ranges that select a signal.
 type ParentRef<'a> = (&'a str, Vec<(u64, u64)>);
 
@@ -345,7 +348,47 @@ impl<'a> Builder<'a> {
         }
     }
 
+    /// can-dbc truncates a standard ID to 16 bits and keeps any extended value: check the IDs
+    /// as written, refusing what cantools refuses (more than 11 or 29 bits).
+    fn check_ids(&self) -> Result<(), LoadError> {
+        let mut offset = 0;
+        for line in self.text.split_inclusive('\n') {
+            let trimmed = line.trim_start();
+            let pseudo = trimmed.contains(INDEPENDENT_SIGNALS);
+            if let Some(rest) = trimmed.strip_prefix("BO_ ").filter(|_| !pseudo) {
+                let tok = rest.trim_start();
+                let digits: &str =
+                    &tok[..tok.find(|c: char| !c.is_ascii_digit()).unwrap_or(tok.len())];
+                if let Ok(raw) = digits.parse::<u64>() {
+                    let (value, bits, kind) = if raw & 0x8000_0000 != 0 {
+                        (raw & 0x7FFF_FFFF, 29, "extended")
+                    } else {
+                        (raw, 11, "standard")
+                    };
+                    if value >= 1 << bits {
+                        let at =
+                            offset + (line.len() - trimmed.len()) + 4 + (rest.len() - tok.len());
+                        let (line, column) = line_col_of_offset(self.text, at);
+                        return Err(LoadError {
+                            file: self.source.to_string(),
+                            line,
+                            column,
+                            message: format!(
+                                "{kind} frame ID 0x{value:X} has more than {bits} bits (expected a {kind} ID below 0x{:X}{})",
+                                1u64 << bits,
+                                if kind == "standard" { ", or bit 31 set for an extended ID" } else { "" }
+                            ),
+                        });
+                    }
+                }
+            }
+            offset += line.len();
+        }
+        Ok(())
+    }
+
     fn build(self) -> Result<Database, LoadError> {
+        self.check_ids()?;
         let dbc = self.dbc;
         let mut value_types: HashMap<(u32, &str), SignalExtendedValueType> = HashMap::new();
         for v in &dbc.signal_extended_value_type_list {
@@ -397,7 +440,11 @@ impl<'a> Builder<'a> {
 
         let mut messages = Vec::with_capacity(dbc.messages.len());
         let mut warnings = Vec::new();
-        for m in &dbc.messages {
+        for m in dbc
+            .messages
+            .iter()
+            .filter(|m| m.name != INDEPENDENT_SIGNALS)
+        {
             let raw_id = m.id.raw();
             if m.size > 64 {
                 return Err(self.error_at(

@@ -76,6 +76,23 @@ pub struct Multiplexing {
     pub known_values: Vec<(u64, u64)>,
 }
 
+impl Multiplexing {
+    /// Value ranges as "1, 3-5" (for messages).
+    pub fn format_ranges(ranges: &[(u64, u64)]) -> String {
+        ranges
+            .iter()
+            .map(|(a, b)| {
+                if a == b {
+                    a.to_string()
+                } else {
+                    format!("{a}-{b}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// One signal of a message, with its compiled layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Signal {

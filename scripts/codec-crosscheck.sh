@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Cross-check the codec against cantools over the whole DBC corpus (CI runs this).
+#
+# Installs cantools (PyPI) into a virtual environment under target/, regenerates the golden
+# vectors with the fixed seed, and runs the Rust comparison test on them. Needs
+# ../shared/dbc-corpus beside the repository.
+#
+# Usage: scripts/codec-crosscheck.sh   (env: CANTOOLS_VERSION, SEED, PER_MESSAGE)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+CANTOOLS_VERSION="${CANTOOLS_VERSION:-45.1.0}"
+SEED="${SEED:-20261212}"
+PER_MESSAGE="${PER_MESSAGE:-8}"
+VENV=target/cantools-venv
+OUT=target/cantools-vectors.jsonl
+
+if [ ! -d ../shared/dbc-corpus/cantools ]; then
+    echo "codec-crosscheck: ../shared/dbc-corpus/cantools not found" >&2
+    exit 1
+fi
+mkdir -p target
+if [ ! -x "$VENV/bin/python" ]; then
+    python3 -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install --quiet "cantools==$CANTOOLS_VERSION"
+"$VENV/bin/python" scripts/cantools-vectors.py --seed "$SEED" --per-message "$PER_MESSAGE" --out "$OUT"
+HILLSIM_VECTORS="$PWD/$OUT" cargo test --test codec_cantools_vectors -- --nocapture

@@ -1,0 +1,143 @@
+//! `hillsim dbc check|decode|encode` as a user runs them: output and exit codes.
+
+mod codec_common;
+
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+fn hillsim(args: &[&str], stdin: Option<&str>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hillsim"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = child.stdin.take().unwrap();
+    input.write_all(stdin.unwrap_or("").as_bytes()).unwrap();
+    drop(input);
+    child.wait_with_output().unwrap()
+}
+
+fn text(o: &[u8]) -> String {
+    String::from_utf8_lossy(o).to_string()
+}
+
+#[test]
+fn check_lists_messages_with_cycle_times() {
+    let o = hillsim(&["dbc", "check", "dbc/hillsim.dbc"], None);
+    assert!(o.status.success());
+    let out = text(&o.stdout);
+    assert!(out.contains("7 messages"), "{out}");
+    assert!(out.contains("203 PlantClock  8 bytes  100 ms"), "{out}");
+    assert!(out.contains("110 PlantCommand  8 bytes  on event"), "{out}");
+}
+
+#[test]
+fn encode_then_decode_round_trips() {
+    let o = hillsim(
+        &[
+            "dbc",
+            "encode",
+            "dbc/hillsim.dbc",
+            "PlantCommand",
+            "Command=RESET",
+            "SlopeDeg=-10.25",
+        ],
+        None,
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let frame = text(&o.stdout).trim().to_string();
+    assert_eq!(frame, "110#01FFFB0000000000");
+    let o = hillsim(&["dbc", "decode", "dbc/hillsim.dbc", &frame], None);
+    assert!(o.status.success());
+    assert_eq!(
+        text(&o.stdout).trim(),
+        "110 PlantCommand: Command=RESET, SlopeDeg=-10.25 deg"
+    );
+}
+
+#[test]
+fn decode_reads_candump_lines_and_reports_bad_ones() {
+    let log = "(1700000000.000100) vcan0 100#D204000000000007\n(1700000000.000200) vcan0 7FF#00\nnot a frame\n";
+    let o = hillsim(&["dbc", "decode", "--json", "dbc/hillsim.dbc"], Some(log));
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let lines: Vec<serde_json::Value> = text(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    assert_eq!(lines[0]["message"], "EngineTorque");
+    assert_eq!(lines[0]["timestamp"], "(1700000000.000100)");
+    assert!(
+        (lines[0]["signals"]["EngineTorque"]["value"]
+            .as_f64()
+            .unwrap()
+            - 123.4)
+            .abs()
+            < 1e-9
+    );
+    assert_eq!(lines[1]["error"], "unknown ID");
+    assert!(text(&o.stderr).contains("stdin:3"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn unknown_names_and_bad_values_exit_2_with_suggestions() {
+    let cases: [(&[&str], &str); 3] = [
+        (&["PlantComand"], "did you mean PlantCommand"),
+        (
+            &["WheelSpeeds", "WheelSpedFL=1"],
+            "did you mean WheelSpeedFL",
+        ),
+        (&["PlantCommand", "Command=RESTART"], "RESET"),
+    ];
+    for (args, expect) in cases {
+        let mut all = vec!["dbc", "encode", "dbc/hillsim.dbc"];
+        all.extend_from_slice(args);
+        let o = hillsim(&all, None);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = text(&o.stderr);
+        assert!(err.contains(expect), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn load_failure_exits_2_with_file_line_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("broken.dbc");
+    std::fs::write(
+        &p,
+        "VERSION \"\"\n\nBU_: A\n\nBO_ 100 M: 8 A\n SG_ S : 0|8@1+ (1,0 [0|1] \"\" A\n",
+    )
+    .unwrap();
+    let o = hillsim(&["dbc", "check", p.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(err.contains(&format!("{}:6:", p.display())), "{err}");
+}
+
+#[test]
+fn check_runs_on_every_corpus_file() {
+    let Some(dir) = codec_common::corpus_dir("`dbc check` over the corpus") else {
+        return;
+    };
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if !p.extension().is_some_and(|x| x.eq_ignore_ascii_case("dbc")) {
+            continue;
+        }
+        let o = hillsim(&["dbc", "check", p.to_str().unwrap()], None);
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        let refused = name.starts_with("issue_199");
+        assert_eq!(
+            o.status.code(),
+            Some(if refused { 2 } else { 0 }),
+            "{name}: {}",
+            text(&o.stderr)
+        );
+        n += 1;
+    }
+    assert!(n > 50);
+}

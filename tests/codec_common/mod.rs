@@ -1,0 +1,18 @@
+//! Helpers shared by the codec's integration tests: where the shared DBC corpus lives.
+
+use std::path::PathBuf;
+
+/// `../shared/dbc-corpus/cantools` beside the repository, or `None` after a loud SKIPPED line
+/// naming `what` did not run.
+pub fn corpus_dir(what: &str) -> Option<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/dbc-corpus/cantools");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!(
+            "SKIPPED: ../shared/dbc-corpus not found at {}; {what} did not run",
+            d.display()
+        );
+        None
+    }
+}
