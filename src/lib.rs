@@ -4,8 +4,10 @@
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
 pub mod cli;
+pub mod codec;
 pub mod config;
 pub mod control;
 pub mod plant;
+pub mod ports;
 pub mod report;
 pub mod sim;

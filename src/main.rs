@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Run an offline scenario faster than real time; write trace.csv, summary.json, plot.png.
     Sim(hillsim::cli::sim::SimArgs),
+    /// DBC files: check, decode and encode frames.
+    Dbc(hillsim::cli::dbc::DbcArgs),
 }
 
 fn main() -> ExitCode {
@@ -25,7 +27,8 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    match &cli.command {
-        Command::Sim(args) => hillsim::cli::sim::run(args),
+    match cli.command {
+        Command::Sim(args) => hillsim::cli::sim::run(&args),
+        Command::Dbc(args) => hillsim::cli::dbc::run(args),
     }
 }

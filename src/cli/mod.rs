@@ -3,4 +3,5 @@
 //! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
 //! logic.
 
+pub mod dbc;
 pub mod sim;
