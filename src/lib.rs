@@ -3,4 +3,5 @@
 //!
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
+pub mod bus;
 pub mod plant;
