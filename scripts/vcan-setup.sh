@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what scripts/vcan-vm.sh needs to run a command with a real vcan0:
-# QEMU, Debian's stock kernel (which ships the can, can-raw and vcan modules), can-utils and
-# virtme-ng (the `vng` command). Idempotent and quiet: each step is skipped when already done.
+# QEMU, Debian's stock kernel (which ships the can, can-raw and vcan modules), can-utils,
+# busybox-static (for vng's initramfs) and virtme-ng (the `vng` command). Idempotent and quiet: each step is skipped when already done.
 # Needs root (apt-get). Recipe: ../shared/vcan-vm.md.
 set -euo pipefail
 
@@ -16,6 +16,10 @@ need_apt=()
 command -v qemu-system-x86_64 >/dev/null 2>&1 || need_apt+=(qemu-system-x86)
 command -v candump >/dev/null 2>&1 || need_apt+=(can-utils)
 ls /boot/vmlinuz-* >/dev/null 2>&1 || need_apt+=(linux-image-amd64)
+# virtme-ng builds its initramfs from a statically linked busybox (not in the recipe of
+# ../shared/vcan-vm.md, but vng refuses to boot Debian's kernel without it).
+dpkg-query -W -f='${Status}' busybox-static 2>/dev/null | grep -q "ok installed" ||
+    need_apt+=(busybox-static)
 
 if [ ${#need_apt[@]} -gt 0 ]; then
     log "installing ${need_apt[*]}"
