@@ -315,7 +315,10 @@ async fn a_cangen_burst_loses_nothing() {
     gen.join().unwrap();
     let c = CanRx::counters(&bus);
     eprintln!("{N} frames from cangen in {:?}: {c:?}", start.elapsed());
-    assert_eq!((c.received, c.rx_dropped), (N as u64, 0));
+    assert_eq!(
+        (c.received, c.rx_dropped, c.kernel_rx_dropped),
+        (N as u64, 0, 0)
+    );
 }
 
 /// The receive buffer alone holds a 20,000-frame burst while the reader cannot run at all (a
@@ -349,9 +352,56 @@ fn a_stalled_reader_still_gets_a_20000_frame_burst() {
             got += 1;
         }
         let c = CanRx::counters(&bus);
-        assert_eq!((c.received, c.rx_dropped), (N as u64, 0));
+        assert_eq!(
+            (c.received, c.rx_dropped, c.kernel_rx_dropped),
+            (N as u64, 0, 0)
+        );
         tokio::time::sleep(Duration::from_millis(200)).await;
         assert!(bus.try_recv().is_none(), "more frames than cangen sent");
+    });
+}
+
+/// The counter-check of the test above: with Linux's default-sized receive buffer
+/// (212,992 bytes) the same stalled burst loses most frames, and the kernel's drop count
+/// (`kernel_rx_dropped`) accounts for every one of them.
+#[test]
+fn a_default_sized_buffer_loses_the_burst_and_counts_every_loss() {
+    if !vcan_ready("a_default_sized_buffer_loses_the_burst_and_counts_every_loss") {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.blocking_lock();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let mut cfg = SocketCanConfig::new(&iface());
+        cfg.rx_buffer_bytes = 212_992 / 2; // the kernel doubles it
+        let mut bus = SocketCanBus::open(cfg).unwrap();
+        assert_eq!(bus.info().rx_buffer_bytes, 212_992);
+        const N: u64 = 20_000;
+        let n = N.to_string();
+        std::thread::spawn(move || run("cangen", &[&iface(), "-g", "0", "-n", &n, "-L", "8"]))
+            .join()
+            .unwrap();
+        let mut got = 0u64;
+        while tokio::time::timeout(Duration::from_millis(500), bus.recv())
+            .await
+            .is_ok()
+        {
+            got += 1;
+        }
+        let c = CanRx::counters(&bus);
+        eprintln!(
+            "default buffer kept {got} of {N} frames: {} bytes of buffer per queued frame",
+            212_992 / got.max(1)
+        );
+        assert!(
+            got < N / 10,
+            "kept {got} of {N}: the buffer is larger than thought"
+        );
+        assert_eq!(c.received, got);
+        assert_eq!(c.received + c.kernel_rx_dropped, N, "{c:?}");
     });
 }
 

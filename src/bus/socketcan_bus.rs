@@ -31,7 +31,8 @@
 //! This module owns the kernel interface only; it must not interpret frames.
 
 use std::io;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::os::fd::AsRawFd;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, PoisonError, RwLock};
 use std::time::{Duration, SystemTime};
 
@@ -142,6 +143,8 @@ struct Shared {
     link_lost: Notify,
     shutdown: Notify,
     stopped: AtomicBool,
+    /// Kernel receive drops of sockets already closed (reconnects open new ones).
+    closed_kernel_drops: AtomicU64,
 }
 
 /// Held by both halves; when the last one is dropped the supervisor stops and the socket closes.
@@ -183,6 +186,7 @@ impl SocketCanBus {
             link_lost: Notify::new(),
             shutdown: Notify::new(),
             stopped: AtomicBool::new(false),
+            closed_kernel_drops: AtomicU64::new(0),
         });
         // The first open happens here, synchronously, so that the caller gets its errors.
         match shared.try_open() {
@@ -257,7 +261,7 @@ impl CanTx for SocketCanTx {
     }
 
     fn counters(&self) -> BusCounters {
-        self.shared.stats.snapshot()
+        self.shared.counters()
     }
 }
 
@@ -271,11 +275,31 @@ impl CanRx for SocketCanRx {
     }
 
     fn counters(&self) -> BusCounters {
-        self.shared.stats.snapshot()
+        self.shared.counters()
     }
 }
 
 impl Shared {
+    fn counters(&self) -> BusCounters {
+        let mut c = self.stats.snapshot();
+        let current = self.current().map_or(0, |sock| sock.kernel_drops());
+        c.kernel_rx_dropped = self.closed_kernel_drops.load(Ordering::Relaxed) + current;
+        c
+    }
+
+    /// Closes the current socket, keeping its kernel drop count.
+    fn close_socket(&self) {
+        let old = self
+            .socket
+            .write()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
+        if let Some(sock) = old {
+            self.closed_kernel_drops
+                .fetch_add(sock.kernel_drops(), Ordering::Relaxed);
+        }
+    }
+
     fn current(&self) -> Option<Arc<Sock>> {
         self.socket
             .read()
@@ -283,8 +307,8 @@ impl Shared {
             .clone()
     }
 
-    fn set_socket(&self, sock: Option<Arc<Sock>>) {
-        *self.socket.write().unwrap_or_else(PoisonError::into_inner) = sock;
+    fn install_socket(&self, sock: Sock) {
+        *self.socket.write().unwrap_or_else(PoisonError::into_inner) = Some(Arc::new(sock));
     }
 
     /// Checks that the interface exists and is up, then opens and configures a socket on it.
@@ -301,7 +325,7 @@ impl Shared {
             );
         }
         *self.info.lock().unwrap_or_else(PoisonError::into_inner) = info;
-        self.set_socket(Some(Arc::new(sock)));
+        self.install_socket(sock);
         self.stats.set_link(LinkState::Up);
         Ok(())
     }
@@ -343,6 +367,24 @@ impl Sock {
             Sock::Fd(s) => configure(s, cfg)?,
         };
         Ok((sock, info))
+    }
+
+    fn raw_fd(&self) -> std::os::fd::RawFd {
+        match self {
+            Sock::Classic(s) => s.as_raw_fd(),
+            Sock::Fd(s) => s.as_raw_fd(),
+        }
+    }
+
+    /// Frames the kernel dropped on this socket for want of receive buffer (`SO_MEMINFO`).
+    fn kernel_drops(&self) -> u64 {
+        let mut info = [0u32; libc::SK_MEMINFO_DROPS as usize + 1];
+        match get_socket_option(self.raw_fd(), libc::SO_MEMINFO, &mut info) {
+            Ok(len) if len >= std::mem::size_of_val(&info) => {
+                u64::from(info[libc::SK_MEMINFO_DROPS as usize])
+            }
+            _ => 0,
+        }
     }
 
     fn try_write(&self, frame: &Frame) -> Result<(), BusError> {
@@ -403,21 +445,32 @@ fn error_bits(e: &CanErrorFrame) -> u32 {
 /// `SO_RCVBUF` as the kernel reports it.
 fn rcvbuf(fd: std::os::fd::RawFd) -> io::Result<usize> {
     let mut value: libc::c_int = 0;
-    let mut len = std::mem::size_of::<libc::c_int>() as libc::socklen_t;
-    // SAFETY: `value` and `len` are valid for writing and `len` is the size of `value`.
+    get_socket_option(fd, libc::SO_RCVBUF, &mut value)?;
+    Ok(value.max(0) as usize)
+}
+
+/// Reads the `SOL_SOCKET` option `name` into `value`; returns how many bytes the kernel wrote.
+fn get_socket_option<T: Copy>(
+    fd: std::os::fd::RawFd,
+    name: libc::c_int,
+    value: &mut T,
+) -> io::Result<usize> {
+    let mut len = std::mem::size_of::<T>() as libc::socklen_t;
+    // SAFETY: `value` is valid for writing `len` bytes (its size) and `len` for writing; the
+    // kernel writes at most `len` bytes. `T: Copy` types here are plain integers and arrays.
     let rc = unsafe {
         libc::getsockopt(
             fd,
             libc::SOL_SOCKET,
-            libc::SO_RCVBUF,
-            (&mut value as *mut libc::c_int).cast(),
+            name,
+            (value as *mut T).cast(),
             &mut len,
         )
     };
     if rc != 0 {
         return Err(io::Error::last_os_error());
     }
-    Ok(value.max(0) as usize)
+    Ok(len as usize)
 }
 
 fn id_word(id: CanId) -> u32 {
@@ -495,7 +548,7 @@ async fn supervise(shared: Arc<Shared>, queue: mpsc::Sender<TimestampedFrame>) {
         if let Some(sock) = shared.current() {
             let why = read_until_lost(&shared, &sock, &queue).await;
             drop(sock);
-            shared.set_socket(None);
+            shared.close_socket();
             match why {
                 Stop::Shutdown => return,
                 Stop::LinkLost(err) => {
@@ -649,6 +702,7 @@ mod tests {
             link_lost: Notify::new(),
             shutdown: Notify::new(),
             stopped: AtomicBool::new(false),
+            closed_kernel_drops: AtomicU64::new(0),
         };
         on_error_frame(&shared, libc::CAN_ERR_CRTL);
         assert_eq!(shared.stats.link(), LinkState::Up);

@@ -37,6 +37,9 @@ pub struct BusCounters {
     pub received: u64,
     /// Received frames dropped because the reader's queue was full.
     pub rx_dropped: u64,
+    /// Frames the kernel dropped because the socket's receive buffer was full (SocketCAN only,
+    /// from `SO_MEMINFO`; always 0 on the virtual bus, whose drops are all in `rx_dropped`).
+    pub kernel_rx_dropped: u64,
     /// Error frames received (all classes).
     pub error_frames: u64,
     /// Error frames that reported bus-off.
@@ -137,6 +140,7 @@ impl Stats {
             send_failed_queue_full: get(&self.send_failed_queue_full),
             received: get(&self.received),
             rx_dropped: get(&self.rx_dropped),
+            kernel_rx_dropped: 0,
             error_frames: get(&self.error_frames),
             bus_off_events: get(&self.bus_off_events),
             reopen_attempts: get(&self.reopen_attempts),
