@@ -51,7 +51,7 @@ host_vcan() {
 
 if host_vcan; then
     log "host kernel has vcan: running on the host"
-    exec timeout --foreground "$timeout_s" "$@"
+    exec timeout --kill-after=10 "$timeout_s" "$@"
 fi
 
 command -v vng >/dev/null 2>&1 || { log "vng not found: run scripts/vcan-setup.sh as root"; exit 3; }
@@ -79,8 +79,12 @@ log "booting $(basename "$kernel") under QEMU (TCG, no KVM: with KVM the guest h
 start=$(date +%s.%N)
 set +e
 # --disable-kvm: see ../shared/vcan-vm.md. The exit status of the --exec command becomes vng's.
-timeout --foreground "$timeout_s" vng --disable-kvm --run "$kernel" --cpus 2 \
-    --memory "${HILLSIM_VM_MEMORY:-1G}" --rwdir "$out" --exec "bash $guest" </dev/null
+# timeout without --foreground signals its whole process group, so QEMU (a child of vng) dies too.
+# Output goes through pipes: QEMU reopens /proc/self/fd/1 and, were that a regular file, would
+# write from offset 0 over what is already there (NUL bytes and lost lines in a log).
+timeout --kill-after=10 "$timeout_s" vng --disable-kvm --run "$kernel" --cpus 2 \
+    --memory "${HILLSIM_VM_MEMORY:-1G}" --rwdir "$out" --exec "bash $guest" </dev/null \
+    > >(cat) 2> >(cat >&2)
 rc=$?
 set -e
 log "VM finished with status $rc after $(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }') s"

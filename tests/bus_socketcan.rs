@@ -446,6 +446,73 @@ async fn can_fd_frames_go_both_ways() {
     assert!(matches!(classic_bus.send(&fd), Err(BusError::FdNotEnabled)));
 }
 
+/// Removes a traffic-control qdisc from the interface however a test ends.
+struct RestoreQdisc;
+
+impl Drop for RestoreQdisc {
+    fn drop(&mut self) {
+        let _ = Command::new("tc")
+            .args(["qdisc", "del", "dev", &iface(), "root"])
+            .status();
+    }
+}
+
+/// A full transmit queue (ENOBUFS, as a real controller's queue gives when the bus is slower
+/// than the sender): a token-bucket qdisc that lets through about 10 frames/s and queues at
+/// most a few makes vcan0 behave so. Sends fail fast with `TxQueueFull`, are counted, the link
+/// stays up, and sending works again once the queue drains.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_transmit_queue_fails_fast_and_is_counted() {
+    if !vcan_ready("a_full_transmit_queue_fails_fast_and_is_counted") {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.lock().await;
+    let _restore = RestoreQdisc;
+    run(
+        "tc",
+        &[
+            "qdisc",
+            "add",
+            "dev",
+            &iface(),
+            "root",
+            "tbf",
+            "rate",
+            "8kbit",
+            "burst",
+            "2kb",
+            "limit",
+            "200",
+        ],
+    );
+    let bus = SocketCanBus::open(SocketCanConfig::new(&iface())).unwrap();
+    let f = Frame::classic(sid(0x500), &[5; 8]).unwrap();
+    let start = Instant::now();
+    let (mut ok, mut full) = (0u64, 0u64);
+    for _ in 0..500 {
+        match bus.send(&f) {
+            Ok(_) => ok += 1,
+            Err(BusError::TxQueueFull) => full += 1,
+            Err(other) => panic!("unexpected send error {other}"),
+        }
+    }
+    let took = start.elapsed();
+    eprintln!("500 sends into a full queue: {ok} queued, {full} refused, in {took:?}");
+    assert!(full > 0, "the queue never filled");
+    assert!(took < Duration::from_secs(2), "sending blocked: {took:?}");
+    let c = CanTx::counters(&bus);
+    assert_eq!(
+        (c.sent, c.send_failed, c.send_failed_queue_full),
+        (ok, full, full)
+    );
+    assert_eq!(c.link, LinkState::Up);
+    drop(_restore);
+    eventually(Duration::from_secs(5), "sending works again", || {
+        bus.send(&f).is_ok()
+    })
+    .await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bus_off_error_frames_stop_sending_until_restart() {
     if !vcan_ready("bus_off_error_frames_stop_sending_until_restart") {
