@@ -30,10 +30,20 @@ fi
 
 if ! command -v vng >/dev/null 2>&1; then
     log "installing virtme-ng (pip)"
-    python3 -m pip install -q --root-user-action=ignore virtme-ng
-    # pyenv and similar need a rehash before the new console script resolves.
-    command -v pyenv >/dev/null 2>&1 && pyenv rehash || true
+    if python3 -m pip install -q --root-user-action=ignore virtme-ng 2>/dev/null; then
+        # pyenv and similar need a rehash before the new console script resolves.
+        if command -v pyenv >/dev/null 2>&1; then pyenv rehash; fi
+    else
+        # A Debian system Python refuses pip installs (PEP 668): use a venv of its own.
+        log "pip refused; installing virtme-ng into /opt/virtme-ng (venv)"
+        python3 -m venv /opt/virtme-ng >/dev/null 2>&1 || {
+            apt-get install -y -qq --no-install-recommends python3-venv >/dev/null
+            python3 -m venv /opt/virtme-ng
+        }
+        /opt/virtme-ng/bin/pip install -q virtme-ng
+        ln -sf /opt/virtme-ng/bin/vng /usr/local/bin/vng
+    fi
 fi
 
 command -v vng >/dev/null 2>&1 || { log "vng not on PATH after install"; exit 1; }
-log "ready: $(qemu-system-x86_64 --version | head -1); kernel $(ls /boot/vmlinuz-* | head -1)"
+log "ready: $(qemu-system-x86_64 --version | head -1); kernel $(ls /boot/vmlinuz-* | sort -V | tail -1)"
