@@ -605,6 +605,36 @@ async fn interface_down_for_two_seconds_then_up_reconnects_and_resumes() {
     assert_eq!(got.frame, "301#04".parse::<Frame>().unwrap());
 }
 
+/// Down and up again quicker than the once-a-second health check: the kernel reports the
+/// ENETDOWN on the next read; the frames that arrived after it must not be lost.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_blip_shorter_than_a_health_check_loses_no_later_frame() {
+    if !vcan_ready("a_blip_shorter_than_a_health_check_loses_no_later_frame") {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.lock().await;
+    let _restore = RestoreIface;
+    let mut bus = SocketCanBus::open(SocketCanConfig::new(&iface())).unwrap();
+    run(
+        "sh",
+        &[
+            "-c",
+            &format!("ip link set down {0} && ip link set up {0}", iface()),
+        ],
+    );
+    let texts = ["601#01", "602#02", "603#03"];
+    for text in texts {
+        cansend(text);
+    }
+    for text in texts {
+        let got = recv_within(&mut bus, Duration::from_secs(5)).await;
+        assert_eq!(got.frame, text.parse::<Frame>().unwrap());
+    }
+    let c = CanRx::counters(&bus);
+    assert_eq!(c.link, LinkState::Up, "{c:?}");
+    eprintln!("after the blip: {c:?}");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn interface_deleted_and_recreated_reconnects() {
     if !vcan_ready("interface_deleted_and_recreated_reconnects") {

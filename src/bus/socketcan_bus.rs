@@ -545,7 +545,13 @@ fn from_raw_fd(raw: &libc::canfd_frame) -> Frame {
 async fn supervise(shared: Arc<Shared>, queue: mpsc::Sender<TimestampedFrame>) {
     let retry = shared.cfg.retry_interval;
     loop {
+        // Whether to try reopening at once: only after an up phase of at least `retry`, so that
+        // an interface that fails right after every open is retried once per `retry`, not in a
+        // busy loop. (Down and up again between two health checks leaves a stale ENETDOWN on
+        // the socket: reopening at once then loses nothing.)
+        let mut reopen_now = false;
         if let Some(sock) = shared.current() {
+            let up_since = std::time::Instant::now();
             let why = read_until_lost(&shared, &sock, &queue).await;
             drop(sock);
             shared.close_socket();
@@ -556,13 +562,17 @@ async fn supervise(shared: Arc<Shared>, queue: mpsc::Sender<TimestampedFrame>) {
                     shared.stats.set_link(LinkState::Down);
                 }
             }
+            reopen_now = up_since.elapsed() >= retry;
         }
         // Down: retry every `retry` until the interface is back.
         loop {
-            tokio::select! {
-                _ = tokio::time::sleep(retry) => {}
-                _ = shared.shutdown.notified() => return,
+            if !reopen_now {
+                tokio::select! {
+                    _ = tokio::time::sleep(retry) => {}
+                    _ = shared.shutdown.notified() => return,
+                }
             }
+            reopen_now = false;
             if shared.stopped.load(Ordering::Acquire) {
                 return;
             }
@@ -616,13 +626,17 @@ async fn read_until_lost(
                 Ok(Received::Error(bits)) => on_error_frame(shared, bits),
                 Err(err) => {
                     let err = BusError::from_io(err);
-                    if err.is_link_lost() {
-                        return Stop::LinkLost(err);
+                    // A socket stays bound through down-and-up: the ENETDOWN of a blip shorter
+                    // than a health check is reported once, by this read, while frames queued
+                    // since are still there. Keep reading them.
+                    if matches!(err, BusError::InterfaceDown)
+                        && check_interface(&shared.cfg.interface).is_ok()
+                    {
+                        continue;
                     }
-                    tracing::warn!(interface = %shared.cfg.interface, "CAN read failed: {err}");
-                    if let Err(lost) = check_interface(&shared.cfg.interface) {
-                        return Stop::LinkLost(lost);
-                    }
+                    // Otherwise this socket is done: ENETDOWN or ENODEV mean the link is lost;
+                    // anything else is unexpected, and a fresh socket is the safe way on.
+                    return Stop::LinkLost(err);
                 }
             },
             _ = shared.link_lost.notified() => {
