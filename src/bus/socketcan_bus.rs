@@ -14,19 +14,26 @@
 //!
 //! Receive buffer: the socket's `SO_RCVBUF` is set to `rx_buffer_bytes` (default 8 MiB, which the
 //! kernel doubles to 16 MiB), with `SO_RCVBUFFORCE` when permitted (root or CAP_NET_ADMIN) so
-//! that `net.core.rmem_max` does not cap it. Why 8 MiB: each queued CAN frame costs about
-//! 770 bytes of buffer (its socket-buffer overhead, not its 16 bytes; the default 212,992-byte
-//! buffer holds about 278 frames, see ../shared/vcan-vm.md), so 16 MiB hold about 21,000
-//! frames, one second of a saturated 1 Mbit/s bus (at most about 21,000 frames/s). The reader
-//! may thus stall for a second without losing a frame. The effective size is reported in
-//! [`SocketCanInfo`].
+//! that `net.core.rmem_max` does not cap it. Why 8 MiB: each queued classic frame costs 766
+//! bytes of buffer (its socket-buffer overhead, not its 16 bytes: Linux's default 212,992-byte
+//! buffer keeps 278 frames of a burst, measured by the test
+//! `a_default_sized_buffer_loses_the_burst_and_counts_every_loss`), so 16 MiB hold about 21,900
+//! frames: one second of a saturated 1 Mbit/s bus (at most about 21,000 frames/s, for frames
+//! without data). The reader may thus stall for a second without losing a frame (the test
+//! `a_stalled_reader_still_gets_a_20000_frame_burst`). FD frames cost more per frame (not
+//! measured). The effective size is reported in [`SocketCanInfo`]; frames the kernel still had
+//! to drop are counted (`kernel_rx_dropped`, from `SO_MEMINFO`).
 //!
 //! Faults: sending never waits. Interface down or gone, bus-off and a full transmit queue
-//! (ENOBUFS) fail the send with a typed [`BusError`] and are counted. When the link is lost (a
-//! read or write fails with ENETDOWN/ENODEV, or the once-a-second health check over netlink finds
-//! the interface down or missing), the supervisor drops the socket and retries opening the
-//! interface every `retry_interval` (default 1 s), counting attempts, until it is up again;
-//! then publishing and receiving resume (`reconnects`). Nothing panics and no caller blocks.
+//! (ENOBUFS) fail the send with a typed [`BusError`] and are counted. When the link is lost (the
+//! health check over netlink, every `retry_interval`, finds the interface down or missing; or a
+//! read or write fails with ENETDOWN/ENODEV and the interface is not up), the supervisor closes
+//! the socket and retries opening the interface every `retry_interval` (default 1 s), counting
+//! attempts, until it is up again; then publishing and receiving resume (`reconnects`). A
+//! down-and-up quicker than the health check keeps the socket (it stays bound) and loses no
+//! frame received after it. Nothing panics and no caller blocks. (tokio does not wake a reader
+//! on a bare socket error, which is why the health check, not the read, notices a link loss:
+//! within `retry_interval`.)
 //!
 //! This module owns the kernel interface only; it must not interpret frames.
 
@@ -38,8 +45,7 @@ use std::time::{Duration, SystemTime};
 
 use socketcan::frame::{can_frame_default, canfd_frame_default};
 use socketcan::{
-    tokio as sctokio, CanAnyFrame, CanErrorFrame, CanFdFrame, CanFrame, CanInterface,
-    CanTimestamps, SocketOptions,
+    tokio as sctokio, CanAnyFrame, CanFdFrame, CanFrame, CanInterface, CanTimestamps, SocketOptions,
 };
 use tokio::sync::{mpsc, Notify};
 
@@ -115,7 +121,7 @@ pub fn socketcan_available() -> bool {
     true
 }
 
-/// An open SocketCAN interface: both halves. Use it directly, or [`Transport::split`] it.
+/// An open SocketCAN interface: both halves. Use it directly, or [`split`](super::Transport::split) it.
 pub type SocketCanBus = Duplex<SocketCanTx, SocketCanRx>;
 
 /// The sending half. Clones share the socket and counters.
@@ -411,7 +417,7 @@ impl Sock {
             Sock::Fd(s) => s.read_frame_with_timestamps().await?,
         };
         Ok(match any {
-            CanAnyFrame::Error(e) => Received::Error(error_bits(&e)),
+            CanAnyFrame::Error(e) => Received::Error(e.error_bits()),
             CanAnyFrame::Normal(d) => Received::Data(from_raw_classic(d.as_ref()), ts.socket),
             CanAnyFrame::Remote(r) => Received::Data(from_raw_classic(r.as_ref()), ts.socket),
             CanAnyFrame::Fd(f) => Received::Data(from_raw_fd(f.as_ref()), ts.socket),
@@ -436,10 +442,6 @@ fn configure<S: SocketOptions>(sock: &S, cfg: &SocketCanConfig) -> io::Result<So
         rx_buffer_bytes: rcvbuf(sock.as_raw_fd())?,
         rx_buffer_forced: forced,
     })
-}
-
-fn error_bits(e: &CanErrorFrame) -> u32 {
-    e.error_bits()
 }
 
 /// `SO_RCVBUF` as the kernel reports it.

@@ -174,7 +174,7 @@ impl BusInner {
     }
 }
 
-/// One node on a [`VirtualBus`]: both halves. Use it directly, or [`Transport::split`] it.
+/// One node on a [`VirtualBus`]: both halves. Use it directly, or [`split`](super::Transport::split) it.
 pub type VirtualNode = Duplex<VirtualTx, VirtualRx>;
 
 impl VirtualNode {
