@@ -635,6 +635,41 @@ async fn a_blip_shorter_than_a_health_check_loses_no_later_frame() {
     eprintln!("after the blip: {c:?}");
 }
 
+/// An interface that exists but is down at start is accepted and waited for; a missing one is
+/// refused with its name.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn opening_a_down_interface_waits_for_it_and_a_missing_one_is_refused() {
+    if !vcan_ready("opening_a_down_interface_waits_for_it_and_a_missing_one_is_refused") {
+        return;
+    }
+    let _one = ONE_AT_A_TIME.lock().await;
+    let _restore = RestoreIface;
+    match SocketCanBus::open(SocketCanConfig::new("hillsim-nosuch0")) {
+        Err(BusError::NoSuchInterface(name)) => assert_eq!(name, "hillsim-nosuch0"),
+        other => panic!("opening a missing interface gave {other:?}"),
+    }
+    ip_link(&["set", "down", &iface()]);
+    let mut bus = SocketCanBus::open(SocketCanConfig::new(&iface())).unwrap();
+    assert_eq!(CanTx::counters(&bus).link, LinkState::Down);
+    let f = Frame::classic(sid(0x700), &[7]).unwrap();
+    assert!(matches!(bus.send(&f), Err(BusError::InterfaceDown)));
+    ip_link(&["set", "up", &iface()]);
+    eventually(Duration::from_secs(4), "link up", || {
+        CanTx::counters(&bus).link == LinkState::Up
+    })
+    .await;
+    bus.send(&f).unwrap();
+    cansend("701#07");
+    let got = recv_within(&mut bus, Duration::from_secs(5)).await;
+    assert_eq!(got.frame, "701#07".parse::<Frame>().unwrap());
+    let c = CanTx::counters(&bus);
+    assert_eq!(
+        (c.sent, c.send_failed_down, c.reconnects),
+        (1, 1, 1),
+        "{c:?}"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn interface_deleted_and_recreated_reconnects() {
     if !vcan_ready("interface_deleted_and_recreated_reconnects") {
