@@ -17,6 +17,10 @@
 # usage error; 3 if neither vcan on the host nor the VM tools are available (run
 # scripts/vcan-setup.sh as root).
 # Environment: HILLSIM_VM_KERNEL overrides the kernel image; HILLSIM_VM_MEMORY (default 1G).
+# Convention for test binaries run through this script: set HILLSIM_REQUIRE_VCAN=1 so that a
+# test which would skip for want of vcan0 fails instead (see scripts/vcan-smoke.sh).
+# A run takes 45-55 s here for a trivial CMD (QEMU without KVM, 2 busy cores): about 7 s for vng
+# to build its initramfs, 12 s of kernel boot, 17 s of udev coldplug; the time is printed.
 set -euo pipefail
 
 timeout_s=600
@@ -31,7 +35,7 @@ while [ $# -gt 0 ]; do
     esac
 done
 if [ $# -eq 0 ]; then
-    sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2
+    awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0" >&2
     exit 2
 fi
 

@@ -28,7 +28,7 @@ use super::{
     TimestampedFrame,
 };
 
-/// Default receive queue length per node, in frames: about 1 s of a saturated 1 Mbit/s bus.
+/// Default receive queue length per node, in frames: about 0.8 s of a saturated 1 Mbit/s bus.
 pub const DEFAULT_QUEUE_FRAMES: usize = 16_384;
 
 /// A virtual bus. Cheap to clone; clones are the same bus.
