@@ -28,7 +28,7 @@ use super::{
     TimestampedFrame,
 };
 
-/// Default receive queue length per node, in frames: about 1 s of a saturated 1 Mbit/s bus.
+/// Default receive queue length per node, in frames: about 0.8 s of a saturated 1 Mbit/s bus.
 pub const DEFAULT_QUEUE_FRAMES: usize = 16_384;
 
 /// A virtual bus. Cheap to clone; clones are the same bus.
@@ -174,7 +174,7 @@ impl BusInner {
     }
 }
 
-/// One node on a [`VirtualBus`]: both halves. Use it directly, or [`Transport::split`] it.
+/// One node on a [`VirtualBus`]: both halves. Use it directly, or [`split`](super::Transport::split) it.
 pub type VirtualNode = Duplex<VirtualTx, VirtualRx>;
 
 impl VirtualNode {
