@@ -8,6 +8,8 @@ pub mod cli;
 pub mod codec;
 pub mod config;
 pub mod control;
+pub mod ecu;
+pub mod hil;
 pub mod plant;
 pub mod ports;
 pub mod report;

@@ -1,0 +1,27 @@
+//! Electronic control units that talk to the plant only through CAN frames: the scripted
+//! engine (a torque table) and the brake ECU running a law of SPEC section 10a.
+//!
+//! Owns the ECUs' own view of the bus: which messages they read and send, their 10 ms
+//! schedules and rolling counters. It must not touch the plant: everything an ECU knows it
+//! decoded from a frame, and everything it does is a frame it sends. Used by `hillsim demo`,
+//! by virtual-time runs and by `hillsim ecu`.
+
+pub mod brake;
+pub mod engine;
+pub mod signals;
+
+pub use brake::BrakeEcu;
+pub use engine::EngineEcu;
+
+use crate::bus::{BusTime, Frame, TimestampedFrame};
+pub use crate::hil::schedule::Schedule;
+
+/// A node on the bus that reacts to frames and sends its own on a schedule.
+pub trait Ecu {
+    /// Its name (for logs).
+    fn name(&self) -> &str;
+    /// Takes a frame seen on the bus.
+    fn on_frame(&mut self, frame: &TimestampedFrame);
+    /// Called often (every plant tick in virtual time); sends what is due at `now`.
+    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame));
+}

@@ -1,0 +1,82 @@
+//! Name-resolved access to one message of a DBC, as an ECU needs it: encode a frame from a few
+//! named signals, read a named signal from a frame.
+//!
+//! Owns the look-up of signal names once, at construction. It must not hold any ECU logic.
+
+use std::fmt;
+
+use crate::bus::Frame;
+use crate::codec::{Database, EncodeMode, Message};
+use crate::hil::ids;
+
+/// A message and the indices of the signals an ECU uses in it.
+#[derive(Debug, Clone)]
+pub struct MessageIo {
+    message: Message,
+    signals: Vec<usize>,
+}
+
+/// A message or signal an ECU needs is not in the DBC.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissingSignal(pub String);
+
+impl fmt::Display for MissingSignal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the DBC has no {}", self.0)
+    }
+}
+
+impl std::error::Error for MissingSignal {}
+
+impl MessageIo {
+    /// Resolves `message` and its `signals` by name.
+    pub fn new(db: &Database, message: &str, signals: &[&str]) -> Result<Self, MissingSignal> {
+        let m = db
+            .message_by_name(message)
+            .ok_or_else(|| MissingSignal(format!("message {message}")))?;
+        let signals = signals
+            .iter()
+            .map(|s| {
+                m.signal_index(s)
+                    .ok_or_else(|| MissingSignal(format!("signal {message}.{s}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(MessageIo {
+            message: m.clone(),
+            signals,
+        })
+    }
+
+    /// True when `frame` is this message.
+    pub fn matches(&self, frame: &Frame) -> bool {
+        ids::to_codec(frame.id()) == self.message.id
+    }
+
+    /// A frame with the resolved signals set to `values` (in the order given at construction),
+    /// other signals at their start value; out-of-range values saturate.
+    pub fn encode(&self, values: &[f64]) -> Option<Frame> {
+        let mut data = [0u8; 64];
+        let len = self
+            .message
+            .encode(&mut data, EncodeMode::Saturate, |i| {
+                self.signals.iter().position(|&s| s == i).map(|k| values[k])
+            })
+            .ok()?;
+        ids::frame(&self.message, &data[..len])
+    }
+
+    /// The physical value of resolved signal `k` in `frame` (`None` if the frame does not
+    /// decode or the signal does not take part).
+    pub fn read(&self, frame: &Frame, k: usize) -> Option<f64> {
+        let want = self.signals[k];
+        let mut got = None;
+        self.message
+            .decode(frame.data(), |i, v| {
+                if i == want {
+                    got = Some(v);
+                }
+            })
+            .ok()?;
+        got
+    }
+}

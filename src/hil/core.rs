@@ -1,0 +1,133 @@
+//! The physics side of a bench run: the plant, stepped once per tick with the latest inputs,
+//! and the commands of the test bench (RESET, PAUSE, RESUME, slope on RESET).
+//!
+//! Owns what one tick does, the same in real time (on the physics thread) and in virtual time
+//! (lock-step): read inputs, apply timeouts and their policy, apply a new command, step the
+//! plant unless paused, and produce an [`OutputSnapshot`]. It must not touch frames, clocks or
+//! threads: it is handed the inputs and the time.
+
+use crate::bus::BusTime;
+use crate::plant::{Event, Outputs, ParamError, Plant, VehicleParams};
+
+use super::inputs::LatestInputs;
+use super::timeouts::{plant_inputs, InputTimeouts, TimeoutPolicy, TimeoutState};
+
+/// Command codes of the PlantCommand message.
+pub mod command {
+    /// No command.
+    pub const NONE: u8 = 0;
+    /// Reset the plant to rest (with the slope given, if any).
+    pub const RESET: u8 = 1;
+    /// Stop stepping; outputs keep being published.
+    pub const PAUSE: u8 = 2;
+    /// Step again.
+    pub const RESUME: u8 = 3;
+}
+
+/// What the plant publishes after a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputSnapshot {
+    /// The plant's outputs.
+    pub outputs: Outputs,
+    /// Plant time since the last reset [s].
+    pub sim_time_s: f64,
+    /// Input timeouts now.
+    pub timeouts: TimeoutState,
+    /// Late ticks so far (filled in by the real-time loop).
+    pub tick_overruns: u64,
+    /// Received frames dropped so far (filled in by the I/O side).
+    pub frames_dropped: u64,
+    /// True while paused.
+    pub paused: bool,
+    /// Ticks done.
+    pub ticks: u64,
+}
+
+/// The plant with the bench's commands around it.
+#[derive(Debug, Clone)]
+pub struct PlantCore {
+    vehicle: VehicleParams,
+    plant: Plant,
+    timeouts: InputTimeouts,
+    policy: TimeoutPolicy,
+    paused: bool,
+    command_seq: u64,
+    ticks: u64,
+    timeout_state: TimeoutState,
+}
+
+impl PlantCore {
+    /// A plant for `vehicle`, with the input timeouts and their policy.
+    pub fn new(
+        vehicle: VehicleParams,
+        timeouts: InputTimeouts,
+        policy: TimeoutPolicy,
+    ) -> Result<Self, ParamError> {
+        Ok(PlantCore {
+            plant: Plant::new(vehicle.clone())?,
+            vehicle,
+            timeouts,
+            policy,
+            paused: false,
+            command_seq: 0,
+            ticks: 0,
+            timeout_state: TimeoutState::default(),
+        })
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// One tick of `dt` at bus time `now` with the latest inputs; returns the step's events.
+    pub fn tick(&mut self, latest: &LatestInputs, now: BusTime, dt: f64) -> &[Event] {
+        self.ticks += 1;
+        if latest.command_seq != self.command_seq {
+            self.command_seq = latest.command_seq;
+            self.apply_command(latest.command, latest.slope_deg);
+        }
+        self.timeout_state = self.timeouts.state(latest, now);
+        if self.paused {
+            return &[];
+        }
+        let inputs = plant_inputs(latest, self.timeout_state, self.policy);
+        self.plant.step(&inputs, dt)
+    }
+
+    fn apply_command(&mut self, code: u8, slope_deg: Option<f64>) {
+        match code {
+            command::RESET => {
+                let mut vehicle = self.vehicle.clone();
+                if let Some(s) = slope_deg.filter(|s| s.is_finite()) {
+                    vehicle.alpha_deg = s;
+                }
+                match Plant::new(vehicle.clone()) {
+                    Ok(p) => {
+                        tracing::info!(slope_deg = vehicle.alpha_deg, "plant reset");
+                        self.plant = p;
+                        self.vehicle = vehicle;
+                        self.paused = false;
+                    }
+                    Err(e) => tracing::warn!("RESET refused, plant kept: {e}"),
+                }
+            }
+            command::PAUSE => self.paused = true,
+            command::RESUME => self.paused = false,
+            _ => {}
+        }
+    }
+
+    /// What to publish now.
+    pub fn snapshot(&self) -> OutputSnapshot {
+        OutputSnapshot {
+            outputs: *self.plant.outputs(),
+            sim_time_s: self.plant.time(),
+            timeouts: self.timeout_state,
+            tick_overruns: 0,
+            frames_dropped: 0,
+            paused: self.paused,
+            ticks: self.ticks,
+        }
+    }
+}

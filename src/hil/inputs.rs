@@ -1,0 +1,284 @@
+//! Supervision of the plant's received frames (issue: real-time plant, item 3).
+//!
+//! Owns what happens to every frame the plant receives: an unknown identifier is ignored and
+//! counted; a wrong length is counted, dropped and warned about (rate-limited); rolling
+//! counters are checked (gaps and repeats counted); a value outside its DBC range is clamped
+//! and flagged; a non-finite float is refused. Accepted values land in [`LatestInputs`], a
+//! small `Copy` record the physics thread reads. It must not step the plant or decide
+//! timeouts: [`crate::hil::timeouts`] does that on the physics side, against the same clock.
+
+use std::time::Duration;
+
+use serde::Serialize;
+
+use crate::bus::{BusTime, TimestampedFrame};
+use crate::codec::{Database, ResolvedBinding};
+use crate::ports::Port;
+
+use super::ids;
+
+/// Shortest time between two warnings about malformed frames of one message.
+pub const WARN_INTERVAL: Duration = Duration::from_secs(1);
+
+/// The latest accepted input values, with the arrival time of the frame that set them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LatestInputs {
+    /// Torque into the transmission `T_in` [N m].
+    pub engine_torque: f64,
+    /// Arrival of the last accepted engine-torque frame.
+    pub torque_at: Option<BusTime>,
+    /// Rear brake pressure [bar].
+    pub brake_pressure: f64,
+    /// Arrival of the last accepted brake-pressure frame.
+    pub brake_at: Option<BusTime>,
+    /// Number of PlantCommand frames accepted so far (a new one is a new command).
+    pub command_seq: u64,
+    /// The last command code (NONE=0, RESET=1, PAUSE=2, RESUME=3).
+    pub command: u8,
+    /// The slope of the last command [deg], applied on RESET.
+    pub slope_deg: Option<f64>,
+    /// Arrival of the last accepted command.
+    pub command_at: Option<BusTime>,
+    /// A value was clamped to its DBC range in the last accepted frame of any input.
+    pub clamped: bool,
+}
+
+/// Counters of one bound input message.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct MessageRxCounts {
+    /// Frames accepted.
+    pub accepted: u64,
+    /// Frames with the wrong data length (dropped).
+    pub wrong_length: u64,
+    /// Frames that did not decode (dropped).
+    pub malformed: u64,
+    /// Frames with a non-finite value (refused).
+    pub non_finite: u64,
+    /// Frames with a value outside its DBC range (clamped, accepted).
+    pub out_of_range: u64,
+    /// Rolling-counter gaps (frames missed in between).
+    pub counter_gaps: u64,
+    /// Rolling-counter repeats.
+    pub counter_repeats: u64,
+}
+
+/// Counters of all received frames.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct RxCounts {
+    /// Every frame seen.
+    pub total: u64,
+    /// Frames whose identifier no bound input has (ignored).
+    pub unknown_id: u64,
+    /// Frames of bound inputs with the wrong length (dropped), over all messages.
+    pub wrong_length: u64,
+    /// Per bound input message, by name.
+    pub by_message: Vec<(String, MessageRxCounts)>,
+}
+
+/// What became of one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RxOutcome {
+    /// Accepted (possibly clamped).
+    Accepted,
+    /// No bound input has this identifier.
+    UnknownId,
+    /// Wrong data length: dropped.
+    WrongLength,
+    /// Did not decode: dropped.
+    Malformed,
+    /// A non-finite value: refused.
+    NonFinite,
+}
+
+#[derive(Debug, Clone)]
+struct Tracker {
+    name: String,
+    key: (u32, bool),
+    length: usize,
+    counter: Option<(Port, u64)>,
+    last_counter: Option<u64>,
+    last_warned: Option<BusTime>,
+    counts: MessageRxCounts,
+}
+
+/// Checks and decodes received frames into [`LatestInputs`].
+#[derive(Debug, Clone)]
+pub struct RxSupervisor {
+    binding: ResolvedBinding,
+    ranges: [Option<(f64, f64)>; Port::COUNT],
+    trackers: Vec<Tracker>,
+    total: u64,
+    unknown_id: u64,
+    latest: LatestInputs,
+}
+
+impl RxSupervisor {
+    /// A supervisor for the inputs `binding` binds in `db`.
+    pub fn new(db: &Database, binding: &ResolvedBinding) -> Self {
+        let mut ranges = [None; Port::COUNT];
+        for port in Port::ALL {
+            if let Some(h) = binding.handle(port) {
+                let s = &db.messages[h.message].signals[h.signal];
+                if let (Some(lo), Some(hi)) = (s.min, s.max) {
+                    // A DBC often writes 0..0 for "no range given": no clamping then.
+                    if hi > lo {
+                        let (a, b) = (lo * h.scale, hi * h.scale);
+                        ranges[port as usize] = Some((a.min(b), a.max(b)));
+                    }
+                }
+            }
+        }
+        let trackers = binding
+            .input_messages()
+            .map(|bm| {
+                let m = bm.message();
+                let counter = [Port::EngineTorqueCounter, Port::BrakePressureCounter]
+                    .into_iter()
+                    .find_map(|p| {
+                        binding
+                            .handle(p)
+                            .filter(|h| h.message == bm.index())
+                            .map(|h| {
+                                let bits = db.messages[h.message].signals[h.signal].size.min(63);
+                                (p, 1u64 << bits)
+                            })
+                    });
+                Tracker {
+                    name: m.name.clone(),
+                    key: (m.id.id, m.id.extended),
+                    length: m.length,
+                    counter,
+                    last_counter: None,
+                    last_warned: None,
+                    counts: MessageRxCounts::default(),
+                }
+            })
+            .collect();
+        RxSupervisor {
+            binding: binding.clone(),
+            ranges,
+            trackers,
+            total: 0,
+            unknown_id: 0,
+            latest: LatestInputs::default(),
+        }
+    }
+
+    /// The latest accepted values.
+    pub fn latest(&self) -> &LatestInputs {
+        &self.latest
+    }
+
+    /// The counters so far.
+    pub fn counts(&self) -> RxCounts {
+        RxCounts {
+            total: self.total,
+            unknown_id: self.unknown_id,
+            wrong_length: self.trackers.iter().map(|t| t.counts.wrong_length).sum(),
+            by_message: self
+                .trackers
+                .iter()
+                .map(|t| (t.name.clone(), t.counts.clone()))
+                .collect(),
+        }
+    }
+
+    /// Checks one received frame and, when it is good, applies its values.
+    pub fn on_frame(&mut self, tf: &TimestampedFrame) -> RxOutcome {
+        self.total += 1;
+        let id = ids::to_codec(tf.frame.id());
+        let Some(bound) = self.binding.input_for_frame(id) else {
+            self.unknown_id += 1;
+            return RxOutcome::UnknownId;
+        };
+        let Some(ti) = self
+            .trackers
+            .iter()
+            .position(|t| t.key == (id.id, id.extended))
+        else {
+            self.unknown_id += 1;
+            return RxOutcome::UnknownId;
+        };
+        let data = tf.frame.data();
+        if data.len() != self.trackers[ti].length || tf.frame.is_remote() {
+            let t = &mut self.trackers[ti];
+            t.counts.wrong_length += 1;
+            let due = t.last_warned.is_none_or(|w| {
+                tf.t.as_nanos().saturating_sub(w.as_nanos()) >= WARN_INTERVAL.as_nanos() as u64
+            });
+            if due {
+                t.last_warned = Some(tf.t);
+                tracing::warn!(
+                    message = %t.name,
+                    got = data.len(),
+                    expected = t.length,
+                    dropped_so_far = t.counts.wrong_length,
+                    "frame of wrong length dropped"
+                );
+            }
+            return RxOutcome::WrongLength;
+        }
+        let mut values = [f64::NAN; Port::COUNT];
+        let mut present = [false; Port::COUNT];
+        let decoded = bound.decode(data, |port, v| {
+            values[port as usize] = v;
+            present[port as usize] = true;
+        });
+        let t = &mut self.trackers[ti];
+        if decoded.is_err() {
+            t.counts.malformed += 1;
+            return RxOutcome::Malformed;
+        }
+        if Port::ALL
+            .iter()
+            .any(|p| present[*p as usize] && !values[*p as usize].is_finite())
+        {
+            t.counts.non_finite += 1;
+            return RxOutcome::NonFinite;
+        }
+        let mut clamped = false;
+        for p in Port::ALL {
+            let i = p as usize;
+            if let (true, Some((lo, hi))) = (present[i], self.ranges[i]) {
+                if values[i] < lo || values[i] > hi {
+                    values[i] = values[i].clamp(lo, hi);
+                    clamped = true;
+                }
+            }
+        }
+        if clamped {
+            t.counts.out_of_range += 1;
+        }
+        if let Some((port, modulus)) = t.counter {
+            if present[port as usize] {
+                let c = values[port as usize] as u64 % modulus;
+                if let Some(last) = t.last_counter {
+                    if c == last {
+                        t.counts.counter_repeats += 1;
+                    } else if c != (last + 1) % modulus {
+                        t.counts.counter_gaps += 1;
+                    }
+                }
+                t.last_counter = Some(c);
+            }
+        }
+        t.counts.accepted += 1;
+        let l = &mut self.latest;
+        l.clamped = clamped;
+        if present[Port::EngineTorque as usize] {
+            l.engine_torque = values[Port::EngineTorque as usize];
+            l.torque_at = Some(tf.t);
+        }
+        if present[Port::BrakePressure as usize] {
+            l.brake_pressure = values[Port::BrakePressure as usize];
+            l.brake_at = Some(tf.t);
+        }
+        if present[Port::Command as usize] {
+            l.command = values[Port::Command as usize] as u8;
+            l.slope_deg = present[Port::SlopeDeg as usize].then(|| values[Port::SlopeDeg as usize]);
+            l.command_seq += 1;
+            l.command_at = Some(tf.t);
+        }
+        RxOutcome::Accepted
+    }
+}

@@ -1,0 +1,182 @@
+//! Virtual time: the plant, the ECUs and a log tap on an in-process bus, stepped lock-step, as
+//! fast as the machine goes and deterministically (the same run gives the same frames and the
+//! same trace every time).
+//!
+//! Owns the order of one virtual tick: advance the clock; each ECU takes what it has received
+//! and sends what is due; the plant takes its frames, ticks, and sends what is due; the tap
+//! logs every frame of the tick. It must not hold physics or codec logic: it wires
+//! [`PlantCore`], [`RxSupervisor`] and the codec's bound messages to a [`VirtualBus`].
+
+use crate::bus::{
+    BusClock, BusTime, CanRx, CanTx, Frame, TimestampedFrame, VirtualBus, VirtualClock,
+    VirtualNode, DEFAULT_QUEUE_FRAMES,
+};
+use crate::ecu::Ecu;
+use crate::plant::{Event, ParamError};
+
+use super::bench::Bench;
+use super::candump::LogHandle;
+use super::core::{OutputSnapshot, PlantCore};
+use super::ids;
+use super::inputs::{LatestInputs, RxCounts, RxSupervisor};
+use super::outputs::port_values;
+use super::schedule::Schedule;
+use super::timeouts::InputTimeouts;
+
+/// Length and step of a virtual-time run.
+#[derive(Debug, Clone, Copy)]
+pub struct LockstepConfig {
+    /// Plant step [s].
+    pub dt_s: f64,
+    /// Simulated time [s].
+    pub duration_s: f64,
+}
+
+/// What one tick shows a caller.
+pub struct TickView<'a> {
+    /// Bus time at the start of the tick.
+    pub t: BusTime,
+    /// The plant's published values after the tick.
+    pub snapshot: &'a OutputSnapshot,
+    /// The inputs the plant used.
+    pub latest: &'a LatestInputs,
+    /// The plant's events in the tick.
+    pub events: &'a [Event],
+}
+
+/// Counters of a finished run.
+#[derive(Debug, Clone)]
+pub struct LockstepReport {
+    /// Ticks run.
+    pub ticks: u64,
+    /// The plant's received frames.
+    pub rx: RxCounts,
+    /// Frames the plant sent, per message name.
+    pub tx_sent: Vec<(String, u64)>,
+    /// Frames the plant could not send.
+    pub tx_failed: u64,
+    /// Frames seen on the bus by the log tap.
+    pub frames_on_bus: u64,
+}
+
+/// Hooks applied to the plant's frames (fault injection, issue: scripted HIL scenarios).
+pub trait PlantFrameFilter {
+    /// A frame received by the plant at `now`: return the frames to hand the plant now (none to
+    /// drop it, changed bytes to corrupt it); may also release frames held back earlier.
+    fn on_receive(
+        &mut self,
+        now: BusTime,
+        frame: TimestampedFrame,
+        out: &mut Vec<TimestampedFrame>,
+    );
+    /// Frames held back that are due at `now`.
+    fn release(&mut self, now: BusTime, out: &mut Vec<TimestampedFrame>);
+    /// A frame the plant is about to send: `None` drops it.
+    fn on_send(&mut self, now: BusTime, frame: Frame) -> Option<Frame>;
+}
+
+/// Passes every frame unchanged.
+pub struct NoFaults;
+
+impl PlantFrameFilter for NoFaults {
+    fn on_receive(&mut self, _: BusTime, frame: TimestampedFrame, out: &mut Vec<TimestampedFrame>) {
+        out.push(frame);
+    }
+    fn release(&mut self, _: BusTime, _: &mut Vec<TimestampedFrame>) {}
+    fn on_send(&mut self, _: BusTime, frame: Frame) -> Option<Frame> {
+        Some(frame)
+    }
+}
+
+/// Runs the plant with `ecus` in virtual time, calling `on_tick` after every tick.
+pub fn run_lockstep(
+    bench: &Bench,
+    ecus: &mut [Box<dyn Ecu>],
+    cfg: LockstepConfig,
+    filter: &mut dyn PlantFrameFilter,
+    log: Option<&LogHandle>,
+    mut on_tick: impl FnMut(TickView),
+) -> Result<LockstepReport, ParamError> {
+    let clock = VirtualClock::new();
+    let bus = VirtualBus::with_options(BusClock::Virtual(clock.clone()), DEFAULT_QUEUE_FRAMES);
+    let mut plant_node = bus.node("plant");
+    let mut ecu_nodes: Vec<VirtualNode> = ecus.iter().map(|e| bus.node(e.name())).collect();
+    let mut tap = bus.node("log");
+    let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, clock.now());
+    let mut core = PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy)?;
+    let mut rx = RxSupervisor::new(&bench.db, &bench.binding);
+    let tx_messages = bench.tx_messages();
+    let mut schedules: Vec<Schedule> = tx_messages
+        .iter()
+        .map(|m| Schedule::new(m.period_ns))
+        .collect();
+    let mut tx_sent = vec![0u64; tx_messages.len()];
+    let mut tx_failed = 0u64;
+    let mut frames_on_bus = 0u64;
+    let mut handed = Vec::new();
+    let dt_ns = (cfg.dt_s * 1e9).round() as u64;
+    let ticks = (cfg.duration_s / cfg.dt_s).round() as u64;
+    let mut data = [0u8; 64];
+    for k in 0..ticks {
+        let now = clock.advance_to(BusTime::from_nanos(k * dt_ns));
+        for (ecu, node) in ecus.iter_mut().zip(ecu_nodes.iter_mut()) {
+            while let Some(f) = node.try_recv() {
+                ecu.on_frame(&f);
+            }
+            ecu.poll(now, &mut |frame| {
+                let _ = node.send(&frame);
+            });
+        }
+        handed.clear();
+        filter.release(now, &mut handed);
+        while let Some(f) = plant_node.try_recv() {
+            filter.on_receive(now, f, &mut handed);
+        }
+        for f in &handed {
+            rx.on_frame(f);
+        }
+        let latest = *rx.latest();
+        let events = core.tick(&latest, now, cfg.dt_s).to_vec();
+        let mut snapshot = core.snapshot();
+        snapshot.frames_dropped = rx.counts().wrong_length;
+        let values = port_values(&snapshot);
+        for (i, m) in tx_messages.iter().enumerate() {
+            if !schedules[i].due(now) {
+                continue;
+            }
+            let len = m.bound.encode_array(&mut data, &values);
+            let Some(frame) = ids::frame(m.bound.message(), &data[..len]) else {
+                continue;
+            };
+            if let Some(frame) = filter.on_send(now, frame) {
+                match plant_node.send(&frame) {
+                    Ok(_) => tx_sent[i] += 1,
+                    Err(_) => tx_failed += 1,
+                }
+            }
+        }
+        while let Some(f) = tap.try_recv() {
+            frames_on_bus += 1;
+            if let Some(log) = log {
+                log.frame(f.t, &f.frame);
+            }
+        }
+        on_tick(TickView {
+            t: now,
+            snapshot: &snapshot,
+            latest: &latest,
+            events: &events,
+        });
+    }
+    Ok(LockstepReport {
+        ticks,
+        rx: rx.counts(),
+        tx_sent: tx_messages
+            .iter()
+            .zip(tx_sent)
+            .map(|(m, n)| (m.bound.message().name.clone(), n))
+            .collect(),
+        tx_failed,
+        frames_on_bus,
+    })
+}
