@@ -17,6 +17,8 @@ struct Cli {
 enum Command {
     /// Run an offline scenario faster than real time; write trace.csv, summary.json, plot.png.
     Sim(hillsim::cli::sim::SimArgs),
+    /// The plant with a scripted engine and the paper's brake ECU on an in-process bus.
+    Demo(hillsim::cli::demo::DemoArgs),
     /// DBC files: check, decode and encode frames.
     Dbc(hillsim::cli::dbc::DbcArgs),
 }
@@ -30,5 +32,6 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Sim(args) => hillsim::cli::sim::run(&args),
         Command::Dbc(args) => hillsim::cli::dbc::run(args),
+        Command::Demo(args) => hillsim::cli::demo::run(&args),
     }
 }

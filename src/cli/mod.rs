@@ -4,4 +4,5 @@
 //! logic.
 
 pub mod dbc;
+pub mod demo;
 pub mod sim;

@@ -12,7 +12,7 @@ use crate::bus::{
     VirtualNode, DEFAULT_QUEUE_FRAMES,
 };
 use crate::ecu::Ecu;
-use crate::plant::{Event, ParamError};
+use crate::plant::{EnergyLedger, Event, ParamError};
 
 use super::bench::Bench;
 use super::candump::LogHandle;
@@ -57,6 +57,8 @@ pub struct LockstepReport {
     pub tx_failed: u64,
     /// Frames seen on the bus by the log tap.
     pub frames_on_bus: u64,
+    /// The plant's energy ledger at the end (SPEC section 8).
+    pub ledger: EnergyLedger,
 }
 
 /// Hooks applied to the plant's frames (fault injection, issue: scripted HIL scenarios).
@@ -178,5 +180,6 @@ pub fn run_lockstep(
             .collect(),
         tx_failed,
         frames_on_bus,
+        ledger: core.plant().ledger(),
     })
 }

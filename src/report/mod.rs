@@ -4,5 +4,6 @@
 //! samples and summaries by `crate::sim` (and later by the real-time loop).
 
 pub mod plot;
+pub mod recorder;
 pub mod summary;
 pub mod trace;
