@@ -8,4 +8,5 @@ pub mod config;
 pub mod control;
 pub mod plant;
 pub mod report;
+pub mod rt;
 pub mod sim;

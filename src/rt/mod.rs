@@ -1,0 +1,85 @@
+//! The real-time core (issue 4, items 2 and 8): the physics thread ticking on absolute
+//! deadlines, `--rt-priority`, the latest-value mailboxes to and from the tokio I/O side, the
+//! periodic-transmit scheduler, and the measurements of all of them.
+//!
+//! Owns time and scheduling. It must not know of CAN, frames or DBC files: the I/O side
+//! decodes frames into [`PlantInputs`] and publishes them in a mailbox, reads [`Snapshot`]s of
+//! [`PlantReport`] from the other mailbox, and gives the [`TxScheduler`] a closure that encodes
+//! and sends a frame. The physics thread never blocks on the I/O side.
+//!
+//! # Ticking
+//!
+//! Tick `k` has the deadline `start + k * dt` (absolute: a late tick never shifts the ones
+//! after it, so there is no drift). The thread sleeps with `clock_nanosleep(TIMER_ABSTIME)`
+//! until `spin` (default 100 us) before the deadline, then spins to it. At the deadline it
+//! reads the input mailbox, steps the plant by `dt` and publishes the outputs. Every tick's
+//! lateness (wake time minus deadline) goes into a fixed-bucket histogram; a tick later than
+//! the threshold (default `dt`) is a *late tick* and is counted.
+//!
+//! # Catch-up policy
+//!
+//! The plant is always stepped by exactly `dt` (its integrator and event localisation are
+//! validated at that step; a longer step to catch up would change the physics). When ticks are
+//! overdue, the loop runs them back-to-back, without waiting, each counted late, until it is
+//! back on schedule, but it keeps at most `max_catch_up` (default 10) overdue ticks: if more
+//! deadlines have passed (the process was stopped or starved for longer than
+//! `max_catch_up * dt`), the older ones are **skipped** and counted as skipped ticks, and the
+//! loop continues on the same deadline grid. A skipped tick is a step not taken: from then on
+//! the plant's time is behind wall time by `skipped_ticks * dt`, which every [`Snapshot`] and
+//! the [`LoopReport`] carry. So a short hiccup (up to 10 ms at 1 kHz) costs nothing but
+//! lateness; a longer stall costs at most a 10-step burst, never an unbounded one, and the
+//! lost time is reported, not hidden.
+//!
+//! # Mailboxes
+//!
+//! [`mailbox`] is a single-slot latest-value box (a wait-free triple buffer): the writer
+//! replaces the value, the reader takes the latest; neither ever waits. Each value carries its
+//! arrival time; the tick that first reads a new input records `read time - arrival` as the
+//! input-apply latency. An input that arrives while a tick is running is applied by the next
+//! tick, so the latency is below `dt` plus that tick's lateness.
+//!
+//! # Example
+//!
+//! ```no_run
+//! use std::sync::{atomic::AtomicBool, Arc};
+//! use hillsim::plant::{Plant, VehicleParams};
+//! use hillsim::rt::{mailbox, LoopConfig, PlantInputs, PlantPhysics, RealTimeLoop, Snapshot};
+//!
+//! let plant = PlantPhysics::new(Plant::new(VehicleParams::default()).unwrap());
+//! let (mut input_tx, input_rx) = mailbox(PlantInputs::default());
+//! let (output_tx, mut output_rx) = mailbox::<Snapshot<_>>(Snapshot::initial(&plant));
+//! let cfg = LoopConfig { rt_priority: Some(80), ..LoopConfig::default() };
+//! let stop = Arc::new(AtomicBool::new(false));
+//! let running = RealTimeLoop::spawn(cfg, plant, input_rx, output_tx, stop).unwrap();
+//! if let Some(Err(e)) = running.rt_outcome() {
+//!     eprintln!("warning: {e}");
+//! }
+//! input_tx.publish(PlantInputs::default()); // from the receive task
+//! let latest = output_rx.poll().latest.value; // from the transmit closure
+//! let report = running.join();
+//! println!("ticks {} late {} lateness {}", report.ticks, report.late_ticks,
+//!          report.lateness_percentiles());
+//! # let _ = latest;
+//! ```
+
+pub mod clock;
+pub mod histogram;
+pub mod mailbox;
+pub mod physics;
+pub mod priority;
+pub mod realtime;
+pub mod schedule;
+pub mod transmit;
+pub mod virtual_time;
+
+pub use clock::{Clock, MonoTime, MonotonicClock, VirtualClock};
+pub use histogram::{LatencyHistogram, Percentiles};
+pub use mailbox::{mailbox, MailboxReader, MailboxWriter, Polled, Stamped};
+pub use physics::{Command, Physics, PlantInputs, PlantPhysics, PlantReport};
+pub use priority::{current_policy, request_realtime, RtError};
+pub use realtime::{RealTimeLoop, RunningLoop};
+pub use schedule::{LoopConfig, LoopReport, Snapshot, TickLoop};
+pub use transmit::{
+    PeriodicMessage, PreciseTimer, TxError, TxMessageReport, TxReport, TxScheduler,
+};
+pub use virtual_time::VirtualLoop;

@@ -1,0 +1,242 @@
+//! Periodic transmission on the tokio side: every message on its own absolute schedule
+//! (`ideal_k = start + offset + k * period`), with the period error of every transmission.
+//!
+//! Owns [`PreciseTimer`], [`TxScheduler`], [`PeriodicMessage`] and [`TxReport`]. It must not
+//! build or send frames itself: it calls the closure it is given (the codec and the bus plug in
+//! there), and it must not touch the physics thread.
+//!
+//! Why not `tokio::time::interval`: tokio's timer wheel has a resolution of one millisecond
+//! (deadlines are rounded up to the next millisecond and the reactor sleeps in whole
+//! milliseconds), so a 10 ms message would be sent up to about 1 ms late, twenty times the
+//! 50 us goal of issue 4. [`PreciseTimer`] instead arms a Linux `timerfd` at the absolute
+//! instant on `CLOCK_MONOTONIC` (`TFD_TIMER_ABSTIME`, the kernel's high-resolution timer) and
+//! awaits it through tokio's `AsyncFd`, so the reactor wakes at the instant itself.
+//!
+//! Missed periods: when a transmission is more than one period late (the runtime was stalled),
+//! the missed periods are skipped and counted and one frame is sent for the latest period, as
+//! `MissedTickBehavior::Skip` would: a burst of stale frames tells a receiver nothing and
+//! breaks its cycle-time monitoring, and the schedule stays on its absolute grid.
+
+use std::future::Future;
+use std::io;
+use std::time::Duration;
+
+use nix::sys::timerfd::{ClockId, Expiration, TimerFd, TimerFlags, TimerSetTimeFlags};
+use std::os::fd::{AsFd, AsRawFd, RawFd};
+
+use tokio::io::unix::AsyncFd;
+use tokio::io::Interest;
+
+use super::clock::{duration_ns, MonoTime};
+use super::histogram::LatencyHistogram;
+
+/// A one-shot absolute timer on `CLOCK_MONOTONIC` for tokio, with nanosecond resolution.
+pub struct PreciseTimer {
+    fd: AsyncFd<OwnedTimer>,
+}
+
+/// The timerfd, owned for as long as tokio has it registered.
+struct OwnedTimer(TimerFd);
+
+impl AsRawFd for OwnedTimer {
+    fn as_raw_fd(&self) -> RawFd {
+        self.0.as_fd().as_raw_fd()
+    }
+}
+
+impl PreciseTimer {
+    /// A new timer; must be called inside a tokio runtime with I/O enabled.
+    pub fn new() -> io::Result<Self> {
+        let tfd = TimerFd::new(
+            ClockId::CLOCK_MONOTONIC,
+            TimerFlags::TFD_NONBLOCK | TimerFlags::TFD_CLOEXEC,
+        )
+        .map_err(io::Error::from)?;
+        // SAFETY: `OwnedTimer` owns the descriptor and always returns the same one; it is
+        // closed only when the `AsyncFd` (and with it the `TimerFd`) is dropped.
+        let fd = unsafe { AsyncFd::register_with_interest(OwnedTimer(tfd), Interest::READABLE) }?;
+        Ok(PreciseTimer { fd })
+    }
+
+    /// Sleeps until `t` on `CLOCK_MONOTONIC` (returns at once when it has passed).
+    pub async fn sleep_until(&mut self, t: MonoTime) -> io::Result<()> {
+        if MonoTime::now() >= t {
+            return Ok(());
+        }
+        // A zero `it_value` would disarm the timer; `t` is past the origin here.
+        self.fd
+            .get_ref()
+            .0
+            .set(
+                Expiration::OneShot(t.to_timespec()),
+                TimerSetTimeFlags::TFD_TIMER_ABSTIME,
+            )
+            .map_err(io::Error::from)?;
+        loop {
+            let mut guard = self.fd.readable().await?;
+            let mut buf = [0u8; 8];
+            match guard
+                .try_io(|fd| nix::unistd::read(&fd.get_ref().0, &mut buf).map_err(io::Error::from))
+            {
+                Ok(Ok(_)) => return Ok(()),
+                Ok(Err(e)) if e.kind() == io::ErrorKind::WouldBlock => continue,
+                Ok(Err(e)) => return Err(e),
+                Err(_would_block) => continue,
+            }
+        }
+    }
+}
+
+/// A message sent periodically.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicMessage {
+    /// Name, for the report (the DBC message name).
+    pub name: String,
+    /// Cycle time (`GenMsgCycleTime`).
+    pub period: Duration,
+    /// Offset of its schedule from the scheduler's start, to spread messages of equal period.
+    pub offset: Duration,
+}
+
+/// What happened to one message.
+#[derive(Debug, Clone)]
+pub struct TxMessageReport {
+    /// Name.
+    pub name: String,
+    /// Cycle time.
+    pub period: Duration,
+    /// Transmissions for which the closure reported success.
+    pub sent: u64,
+    /// Transmissions for which the closure reported failure (not sent: queue full, bus down).
+    pub failed: u64,
+    /// Periods skipped because the scheduler was more than a period late.
+    pub skipped: u64,
+    /// Time of calling the closure minus the ideal instant, for every transmission.
+    pub period_error: LatencyHistogram,
+}
+
+/// The scheduler's account of a run.
+#[derive(Debug, Clone)]
+pub struct TxReport {
+    /// Per message, in the order given.
+    pub messages: Vec<TxMessageReport>,
+}
+
+/// A refused schedule.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TxError {
+    /// A zero cycle time.
+    #[error("message {name}: cycle time must be above 0")]
+    ZeroPeriod {
+        /// The message.
+        name: String,
+    },
+}
+
+/// Sends each of its messages on its own absolute schedule from one tokio task.
+pub struct TxScheduler {
+    slots: Vec<Slot>,
+}
+
+struct Slot {
+    period_ns: u64,
+    offset_ns: u64,
+    next: u64,
+    report: TxMessageReport,
+}
+
+impl Slot {
+    fn ideal(&self, start: MonoTime, k: u64) -> MonoTime {
+        start
+            .plus_ns(self.offset_ns)
+            .plus_ns(k.saturating_mul(self.period_ns))
+    }
+}
+
+impl TxScheduler {
+    /// A scheduler for `messages`; refuses a zero cycle time, naming the message.
+    pub fn new(messages: Vec<PeriodicMessage>) -> Result<Self, TxError> {
+        let slots = messages
+            .into_iter()
+            .map(|m| {
+                if m.period.is_zero() {
+                    return Err(TxError::ZeroPeriod { name: m.name });
+                }
+                Ok(Slot {
+                    period_ns: duration_ns(m.period),
+                    offset_ns: duration_ns(m.offset),
+                    next: 0,
+                    report: TxMessageReport {
+                        name: m.name,
+                        period: m.period,
+                        sent: 0,
+                        failed: 0,
+                        skipped: 0,
+                        period_error: LatencyHistogram::new(),
+                    },
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(TxScheduler { slots })
+    }
+
+    /// Runs until `stop` completes: message `i`'s `k`-th transmission is due at
+    /// `start + offset_i + k * period_i`, and `send(i, ideal)` is called then; it returns
+    /// whether the frame went out. Must run inside a tokio runtime with I/O and time enabled.
+    pub async fn run<F, S>(mut self, start: MonoTime, stop: S, mut send: F) -> io::Result<TxReport>
+    where
+        F: FnMut(usize, MonoTime) -> bool,
+        S: Future<Output = ()>,
+    {
+        let mut timer = PreciseTimer::new()?;
+        tokio::pin!(stop);
+        if self.slots.is_empty() {
+            stop.await;
+            return Ok(self.into_report());
+        }
+        loop {
+            let due = self
+                .slots
+                .iter()
+                .map(|s| s.ideal(start, s.next))
+                .min()
+                .expect("at least one message");
+            tokio::select! {
+                biased;
+                _ = &mut stop => break,
+                r = timer.sleep_until(due) => r?,
+            }
+            for (i, slot) in self.slots.iter_mut().enumerate() {
+                let now = MonoTime::now();
+                let first = slot.ideal(start, 0);
+                if now < slot.ideal(start, slot.next) {
+                    continue;
+                }
+                // The latest period that is due now; earlier unsent ones are skipped.
+                let latest = now.saturating_since(first) / slot.period_ns;
+                if latest > slot.next {
+                    slot.report.skipped += latest - slot.next;
+                    slot.next = latest;
+                }
+                let ideal = slot.ideal(start, slot.next);
+                let called = MonoTime::now();
+                slot.report
+                    .period_error
+                    .record_signed(called.signed_since(ideal));
+                if send(i, ideal) {
+                    slot.report.sent += 1;
+                } else {
+                    slot.report.failed += 1;
+                }
+                slot.next += 1;
+            }
+        }
+        Ok(self.into_report())
+    }
+
+    fn into_report(self) -> TxReport {
+        TxReport {
+            messages: self.slots.into_iter().map(|s| s.report).collect(),
+        }
+    }
+}
