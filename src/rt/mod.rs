@@ -56,7 +56,7 @@
 //! }
 //! input_tx.publish(PlantInputs::default()); // from the receive task
 //! let latest = output_rx.poll().latest.value; // from the transmit closure
-//! let report = running.join();
+//! let report = running.stop_and_join();
 //! println!("ticks {} late {} lateness {}", report.ticks, report.late_ticks,
 //!          report.lateness_percentiles());
 //! # let _ = latest;

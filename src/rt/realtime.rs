@@ -75,9 +75,15 @@ impl RunningLoop {
         self.handle.is_finished()
     }
 
-    /// Stops the loop and waits for its report.
-    pub fn join(self) -> LoopReport {
+    /// Stops the loop after the current tick and waits for its report.
+    pub fn stop_and_join(self) -> LoopReport {
         self.stop();
+        self.join()
+    }
+
+    /// Waits for the loop to end (the stop flag set, or `max_ticks` passed) and returns its
+    /// report.
+    pub fn join(self) -> LoopReport {
         match self.handle.join() {
             Ok(r) => r,
             Err(panic) => std::panic::resume_unwind(panic),
