@@ -73,6 +73,10 @@ fn a_short_stall_is_caught_up_back_to_back() {
     );
     assert_eq!((r.ticks, r.skipped_ticks, r.late_ticks), (30, 0, 2));
     assert_eq!(r.longest_late_run, 2);
+    // Ticks 11, 12, 13 were overdue (not waited for); the others woke exactly on time.
+    assert_eq!(r.overdue_ticks, 3);
+    let w = r.wake_lateness.percentiles();
+    assert_eq!((w.count, w.max_ns), (27, 0));
     let p = r.lateness_percentiles();
     assert_eq!(p.count, 30);
     assert!(
@@ -98,6 +102,7 @@ fn a_long_stall_skips_all_but_max_catch_up_ticks_and_reports_the_lag() {
     // 66..=74 are 9.5 .. 1.5 ms late; 75 is 0.5 ms late, under the threshold.
     assert_eq!(r.late_ticks, 9);
     assert_eq!(r.longest_late_run, 9);
+    assert_eq!(r.overdue_ticks, 10);
     let p = r.lateness_percentiles();
     assert!(
         (9_400_000..=9_500_000).contains(&p.max_ns),

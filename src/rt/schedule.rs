@@ -106,8 +106,14 @@ pub struct LoopReport {
     pub inputs_applied: u64,
     /// Inputs replaced in the mailbox before a tick read them.
     pub inputs_overwritten: u64,
-    /// Wake time minus deadline of every executed tick.
+    /// Ticks whose deadline had already passed when the loop came to wait for it (run
+    /// back-to-back to catch up).
+    pub overdue_ticks: u64,
+    /// Start time minus deadline of every executed tick, overdue ones included.
     pub lateness: LatencyHistogram,
+    /// Wake time minus deadline of the ticks the loop slept or spun for (not overdue): the
+    /// figure comparable to cyclictest's, which has no catch-up.
+    pub wake_lateness: LatencyHistogram,
     /// Arrival of an input to the tick that read it, for every input consumed.
     pub apply_latency: LatencyHistogram,
     /// Time from waking to the output published (input, step, output) per tick.
@@ -162,9 +168,11 @@ impl<C: Clock, P: Physics> TickLoop<C, P> {
                 late_ticks: 0,
                 skipped_ticks: 0,
                 longest_late_run: 0,
+                overdue_ticks: 0,
                 inputs_applied: 0,
                 inputs_overwritten: 0,
                 lateness: LatencyHistogram::new(),
+                wake_lateness: LatencyHistogram::new(),
                 apply_latency: LatencyHistogram::new(),
                 step_time: LatencyHistogram::new(),
                 rt: None,
@@ -216,9 +224,15 @@ impl<C: Clock, P: Physics> TickLoop<C, P> {
     pub fn tick(&mut self) -> Snapshot<P::Output> {
         let index = self.next;
         let deadline = self.deadline(index);
+        let overdue = self.clock.now() >= deadline;
         let wake = self.clock.wait_until(deadline, self.cfg.spin);
         let lateness = wake.saturating_since(deadline);
         self.report.lateness.record(lateness);
+        if overdue {
+            self.report.overdue_ticks += 1;
+        } else {
+            self.report.wake_lateness.record(lateness);
+        }
         if lateness > duration_ns(self.cfg.late_threshold) {
             self.report.late_ticks += 1;
             self.late_run += 1;
