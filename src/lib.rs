@@ -13,4 +13,5 @@ pub mod hil;
 pub mod plant;
 pub mod ports;
 pub mod report;
+pub mod rt;
 pub mod sim;
