@@ -19,6 +19,8 @@ enum Command {
     Sim(hillsim::cli::sim::SimArgs),
     /// The plant with a scripted engine and the paper's brake ECU on an in-process bus.
     Demo(hillsim::cli::demo::DemoArgs),
+    /// The plant in real time on a CAN interface (vcan0, can0): serve a brake ECU.
+    Run(hillsim::cli::run::RunArgs),
     /// DBC files: check, decode and encode frames.
     Dbc(hillsim::cli::dbc::DbcArgs),
 }
@@ -33,5 +35,6 @@ fn main() -> ExitCode {
         Command::Sim(args) => hillsim::cli::sim::run(&args),
         Command::Dbc(args) => hillsim::cli::dbc::run(args),
         Command::Demo(args) => hillsim::cli::demo::run(&args),
+        Command::Run(args) => hillsim::cli::run::run(&args),
     }
 }

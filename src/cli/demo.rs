@@ -1,6 +1,8 @@
 //! `hillsim demo`: the main job with no hardware and no set-up. The plant, a scripted engine
 //! (a wheel-torque ramp) and the paper's brake law as an in-process brake ECU, all on the
 //! in-process bus, every value passing through the codec as frames of `dbc/hillsim.dbc`.
+//! Real time by default (the physics thread and tokio I/O of `hillsim run`); `--fast` runs the
+//! same nodes lock-step in virtual time.
 //!
 //! Owns the demo's fixed set-up and what it prints: the phases as they happen, then the
 //! summary; it writes `trace.csv`, `summary.json`, `plot.png` and the candump log `demo.log`.
@@ -8,18 +10,24 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Instant, SystemTime};
+use std::sync::mpsc;
+use std::time::{Duration, Instant, SystemTime};
 
 use clap::Args;
+use tokio::sync::watch;
 
-use crate::bus::BusTime;
+use crate::bus::{BusTime, VirtualBus};
 use crate::config::{Table, TorqueKind};
 use crate::control::brake_law::LawKind;
+use crate::ecu::task::run_ecu;
 use crate::ecu::{BrakeEcu, Ecu, EngineEcu};
 use crate::hil::bench::Bench;
-use crate::hil::candump::{CandumpLog, WallClock};
+use crate::hil::candump::{CandumpLog, LogHandle, WallClock};
+use crate::hil::core::OutputSnapshot;
 use crate::hil::lockstep::{run_lockstep, LockstepConfig, NoFaults};
-use crate::plant::{Phase, VehicleParams};
+use crate::hil::node::{run_node, NodeConfig};
+use crate::hil::telemetry::telemetry_text;
+use crate::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
 use crate::report::recorder::Recorder;
 use crate::report::summary::{digest, write_json, SummaryDoc};
 use crate::sim::{RunResult, Sample};
@@ -43,6 +51,52 @@ pub struct DemoArgs {
 
 const DT: f64 = 1e-3;
 
+/// Prints the phases as they happen and records the run.
+struct Watcher {
+    rec: Recorder,
+    phase: Option<Phase>,
+    ledger: EnergyLedger,
+    ticks: u64,
+}
+
+impl Watcher {
+    fn observe(&mut self, s: &OutputSnapshot, events: &[Event]) {
+        let o = &s.outputs;
+        if self.phase != Some(o.phase) {
+            self.phase = Some(o.phase);
+            println!(
+                "  t = {:7.3} s  {:<10}  x = {:8.4} m  v = {:6.3} m/s  M_k = {:7.0} N m  p = {:5.2} bar",
+                o.t,
+                o.phase.name(),
+                o.x,
+                o.v,
+                o.m_k,
+                s.brake_pressure_bar
+            );
+        }
+        self.rec.observe(
+            &Sample {
+                out: *o,
+                pressure_bar: s.brake_pressure_bar,
+            },
+            events,
+        );
+        self.ledger = s.ledger;
+        self.ticks = s.ticks;
+    }
+}
+
+fn ecus(bench: &Bench, torque: f64) -> Result<(EngineEcu, BrakeEcu), String> {
+    let ramp =
+        Table::new(vec![(0.0, 0.0), (10.0, torque)]).map_err(|e| format!("--torque: {e}"))?;
+    let engine = EngineEcu::new(&bench.db, ramp, TorqueKind::Wheel, bench.vehicle.clone());
+    let brake = BrakeEcu::new(&bench.db, LawKind::Paper, bench.vehicle.clone(), 1.2);
+    match (engine, brake) {
+        (Ok(e), Ok(b)) => Ok((e, b)),
+        (Err(e), _) | (_, Err(e)) => Err(format!("dbc/hillsim.dbc: {e}")),
+    }
+}
+
 /// Runs the command.
 pub fn run(args: &DemoArgs) -> ExitCode {
     if !(args.duration > 0.0 && args.duration.is_finite()) {
@@ -51,28 +105,21 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     }
     let vehicle = VehicleParams::default();
     let bench = Bench::builtin(vehicle.clone());
-    let ramp = match Table::new(vec![(0.0, 0.0), (10.0, args.torque)]) {
-        Ok(t) => t,
+    let (engine, brake) = match ecus(&bench, args.torque) {
+        Ok(e) => e,
         Err(e) => {
-            eprintln!("error: --torque: {e}");
+            eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    let engine = EngineEcu::new(&bench.db, ramp, TorqueKind::Wheel, vehicle.clone());
-    let brake = BrakeEcu::new(&bench.db, LawKind::Paper, vehicle.clone(), 1.2);
-    let (Ok(engine), Ok(brake)) = (engine, brake) else {
-        eprintln!("error: dbc/hillsim.dbc lacks a message the demo ECUs use");
-        return ExitCode::from(2);
-    };
-    let mut ecus: Vec<Box<dyn Ecu>> = vec![Box::new(engine), Box::new(brake)];
-    let plant0 = match crate::plant::Plant::new(vehicle) {
+    let plant0 = match Plant::new(vehicle) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    let mut rec = match Recorder::create(
+    let rec = match Recorder::create(
         &args.out,
         plant0.e(),
         plant0.m_k_roll(),
@@ -86,11 +133,12 @@ pub fn run(args: &DemoArgs) -> ExitCode {
         }
     };
     let log_path = args.out.join("demo.log");
-    let log = match CandumpLog::create(
-        &log_path,
-        "vbus0",
-        WallClock::new(BusTime::ZERO, SystemTime::now()),
-    ) {
+    let wall = if args.fast {
+        WallClock::new(BusTime::ZERO, SystemTime::now())
+    } else {
+        WallClock::new(BusTime::monotonic_now(), SystemTime::now())
+    };
+    let log = match CandumpLog::create(&log_path, "vbus0", wall) {
         Ok(l) => l,
         Err(e) => {
             eprintln!("error: cannot write {}: {e}", log_path.display());
@@ -98,72 +146,53 @@ pub fn run(args: &DemoArgs) -> ExitCode {
         }
     };
     println!(
-        "hillsim demo: 9,500 kg truck on 10 degrees; engine ramps the wheel torque to {:.0} N m over 10 s; \
-         brake ECU runs the paper's law (SPEC 10a); {} time",
+        "hillsim demo: 9,500 kg truck on 10 degrees; the engine ramps the wheel torque to {:.0} N m \
+         over 10 s; the brake ECU runs the paper's law (SPEC 10a); all over CAN frames on an \
+         in-process bus, in {} time",
         args.torque,
         if args.fast { "virtual" } else { "real" }
     );
     let wall0 = Instant::now();
-    let mut phase: Option<Phase> = None;
-    let handle = log.handle();
-    let cfg = LockstepConfig {
-        dt_s: DT,
-        duration_s: args.duration,
+    let mut watcher = Watcher {
+        rec,
+        phase: None,
+        ledger: EnergyLedger::default(),
+        ticks: 0,
     };
-    let fast = args.fast;
-    let result = run_lockstep(
-        &bench,
-        &mut ecus,
-        cfg,
-        &mut NoFaults,
-        Some(&handle),
-        |view| {
-            let o = &view.snapshot.outputs;
-            if !fast {
-                // Real time: each tick waits for its wall-clock slot.
-                let due = wall0 + std::time::Duration::from_nanos(view.t.as_nanos());
-                if let Some(wait) = due.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(wait);
-                }
-            }
-            if phase != Some(o.phase) {
-                phase = Some(o.phase);
-                println!(
-                "  t = {:7.3} s  {:<10}  x = {:8.4} m  v = {:6.3} m/s  M_k = {:7.0} N m  p = {:5.2} bar",
-                o.t, o.phase.name(), o.x, o.v, o.m_k, view.latest.brake_pressure
-            );
-            }
-            rec.observe(
-                &Sample {
-                    out: *o,
-                    pressure_bar: view.latest.brake_pressure,
-                },
-                view.events,
-            );
-        },
-    );
+    let handle = log.handle();
+    let result = if args.fast {
+        run_fast(&bench, engine, brake, args.duration, &handle, &mut watcher)
+    } else {
+        run_real_time(
+            &bench,
+            engine,
+            brake,
+            args.duration,
+            handle.clone(),
+            &mut watcher,
+        )
+    };
     drop(handle);
-    let report = match result {
-        Ok(r) => r,
+    let bus_line = match result {
+        Ok(line) => line,
         Err(e) => {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
+            return ExitCode::from(1);
         }
     };
-    let lines = log.finish();
-    let ledger = report.ledger;
-    let doc_name = "demo";
-    let summary = rec.finish(
+    let lines = log.finish().unwrap_or(0);
+    let (ledger, ticks) = (watcher.ledger, watcher.ticks);
+    let summary = watcher.rec.finish(
         ledger,
-        "hillsim demo: paper's brake law, wheel-torque ramp over CAN frames",
+        "hillsim demo: paper's brake law, wheel-torque ramp, over CAN frames",
         |path, s| {
             write_json(
                 path,
                 &SummaryDoc {
-                    scenario: doc_name,
+                    scenario: "demo",
                     scenario_file: "built-in demo".into(),
                     dt_s: DT,
-                    steps: report.ticks,
+                    steps: ticks,
                     ended_by_stall: false,
                     summary: s,
                 },
@@ -183,25 +212,92 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     print!(
         "{}",
         digest(
-            doc_name,
+            "demo",
             &RunResult {
                 summary,
-                steps: report.ticks,
+                steps: ticks,
                 stalled: false
             }
         )
     );
+    print!("{bus_line}");
     println!(
-        "  bus: {} frames ({} received by the plant, {} sent), log {} lines",
-        report.frames_on_bus,
-        report.rx.total,
-        report.tx_sent.iter().map(|(_, n)| n).sum::<u64>(),
-        lines.as_ref().map_or(0, |n| *n)
-    );
-    println!(
-        "  wrote {}/trace.csv, summary.json, plot.png and demo.log ({:.2} s wall time)",
+        "  wrote {0}/trace.csv, {0}/summary.json, {0}/plot.png and {0}/demo.log ({lines} frames) in {1:.2} s",
         args.out.display(),
         wall0.elapsed().as_secs_f64()
     );
     ExitCode::SUCCESS
+}
+
+fn run_fast(
+    bench: &Bench,
+    engine: EngineEcu,
+    brake: BrakeEcu,
+    duration: f64,
+    log: &LogHandle,
+    w: &mut Watcher,
+) -> Result<String, String> {
+    let mut ecus: Vec<Box<dyn Ecu>> = vec![Box::new(engine), Box::new(brake)];
+    let cfg = LockstepConfig {
+        dt_s: DT,
+        duration_s: duration,
+    };
+    let r = run_lockstep(bench, &mut ecus, cfg, &mut NoFaults, Some(log), |v| {
+        w.observe(v.snapshot, v.events)
+    })
+    .map_err(|e| e.to_string())?;
+    Ok(format!(
+        "  bus: {} frames ({} received by the plant, {} sent by it)\n",
+        r.frames_on_bus,
+        r.rx.total,
+        r.tx_sent.iter().map(|(_, n)| n).sum::<u64>()
+    ))
+}
+
+fn run_real_time(
+    bench: &Bench,
+    engine: EngineEcu,
+    brake: BrakeEcu,
+    duration: f64,
+    log: LogHandle,
+    w: &mut Watcher,
+) -> Result<String, String> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
+    let outcome = std::thread::scope(|scope| {
+        scope.spawn(move || {
+            for s in snap_rx {
+                w.observe(&s, &[]);
+            }
+        });
+        runtime.block_on(async {
+            let bus = VirtualBus::new();
+            let plant = bus.node("plant");
+            let (stop_tx, stop_rx) = watch::channel(false);
+            let stopped = |mut r: watch::Receiver<bool>| async move {
+                let _ = r.wait_for(|v| *v).await;
+            };
+            let e = tokio::spawn(run_ecu(
+                engine,
+                bus.node("engine"),
+                stopped(stop_rx.clone()),
+            ));
+            let b = tokio::spawn(run_ecu(brake, bus.node("brake"), stopped(stop_rx.clone())));
+            let stop = tokio::time::sleep(Duration::from_secs_f64(duration));
+            let cfg = NodeConfig {
+                dt: Duration::from_secs_f64(DT),
+                rt_priority: None,
+            };
+            let outcome = run_node(bench, plant, cfg, Some(log), Some(snap_tx), stop).await;
+            let _ = stop_tx.send(true);
+            let _ = e.await;
+            let _ = b.await;
+            outcome
+        })
+    })?;
+    Ok(telemetry_text(&outcome))
 }

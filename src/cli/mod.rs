@@ -5,4 +5,5 @@
 
 pub mod dbc;
 pub mod demo;
+pub mod run;
 pub mod sim;

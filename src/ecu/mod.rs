@@ -9,6 +9,7 @@
 pub mod brake;
 pub mod engine;
 pub mod signals;
+pub mod task;
 
 pub use brake::BrakeEcu;
 pub use engine::EngineEcu;

@@ -7,7 +7,7 @@
 //! threads: it is handed the inputs and the time.
 
 use crate::bus::BusTime;
-use crate::plant::{Event, Outputs, ParamError, Plant, VehicleParams};
+use crate::plant::{EnergyLedger, Event, Outputs, ParamError, Plant, VehicleParams};
 
 use super::inputs::LatestInputs;
 use super::timeouts::{plant_inputs, InputTimeouts, TimeoutPolicy, TimeoutState};
@@ -37,10 +37,14 @@ pub struct OutputSnapshot {
     pub tick_overruns: u64,
     /// Received frames dropped so far (filled in by the I/O side).
     pub frames_dropped: u64,
-    /// True while paused.
+    /// True while paused, or waiting for the first brake-pressure frame.
     pub paused: bool,
     /// Ticks done.
     pub ticks: u64,
+    /// Brake pressure the plant used in the last tick [bar].
+    pub brake_pressure_bar: f64,
+    /// The plant's energy ledger (SPEC section 8).
+    pub ledger: EnergyLedger,
 }
 
 /// The plant with the bench's commands around it.
@@ -54,6 +58,7 @@ pub struct PlantCore {
     command_seq: u64,
     ticks: u64,
     timeout_state: TimeoutState,
+    pressure: f64,
 }
 
 impl PlantCore {
@@ -72,6 +77,7 @@ impl PlantCore {
             command_seq: 0,
             ticks: 0,
             timeout_state: TimeoutState::default(),
+            pressure: 0.0,
         })
     }
 
@@ -88,10 +94,14 @@ impl PlantCore {
             self.apply_command(latest.command, latest.slope_deg);
         }
         self.timeout_state = self.timeouts.state(latest, now);
-        if self.paused {
+        // The vehicle stands braked until the brake ECU has spoken (SPEC section 1): the plant
+        // starts stepping with the first brake-pressure frame, whose pressure its brake then
+        // holds from the start. Before that its time stands still and it reports STATIONARY.
+        if self.paused || latest.brake_at.is_none() {
             return &[];
         }
         let inputs = plant_inputs(latest, self.timeout_state, self.policy);
+        self.pressure = inputs.brake_pressure_bar;
         self.plant.step(&inputs, dt)
     }
 
@@ -126,8 +136,10 @@ impl PlantCore {
             timeouts: self.timeout_state,
             tick_overruns: 0,
             frames_dropped: 0,
-            paused: self.paused,
+            paused: self.paused || self.plant.time() == 0.0,
             ticks: self.ticks,
+            brake_pressure_bar: self.pressure,
+            ledger: self.plant.ledger(),
         }
     }
 }

@@ -12,6 +12,8 @@ pub mod core;
 pub mod ids;
 pub mod inputs;
 pub mod lockstep;
+pub mod node;
 pub mod outputs;
 pub mod schedule;
+pub mod telemetry;
 pub mod timeouts;

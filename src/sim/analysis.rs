@@ -150,6 +150,14 @@ impl Analysis {
                 self.events_not_kept += 1;
             }
         }
+        // Without the plant's events (a real-time run sees only published outputs), the first
+        // published motion uphill stands for the break-away.
+        if self.break_away.is_none() && !o.stuck && o.v > 0.0 {
+            self.break_away = Some(BreakAway {
+                t_s: o.t,
+                m_k_nm: o.m_k,
+            });
+        }
         if self.x_reached_e.is_none() && o.x >= self.e {
             self.x_reached_e = Some(o.t);
         }

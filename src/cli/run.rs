@@ -1,0 +1,240 @@
+//! `hillsim run -i IFACE`: the plant on a real CAN interface (vcan0, or a bench's CAN card) in
+//! real time, until Ctrl-C, SIGTERM or `--duration`.
+//!
+//! Owns the command's arguments, the files it writes (`--log` in candump format, `--trace`
+//! CSV), the exit codes (0 after a clean stop, 2 for a bad DBC, binding or vehicle file or an
+//! interface that cannot be opened) and the telemetry it prints at the end. It must not hold
+//! plant, codec or bus logic.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::mpsc;
+use std::time::{Duration, SystemTime};
+
+use clap::Args;
+
+use crate::bus::{socketcan_available, BusTime, SocketCanBus, SocketCanConfig};
+use crate::config::load_vehicle;
+use crate::hil::bench::Bench;
+use crate::hil::candump::{CandumpLog, WallClock};
+use crate::hil::core::OutputSnapshot;
+use crate::hil::node::{run_node, NodeConfig};
+use crate::hil::telemetry::{telemetry_json, telemetry_text};
+use crate::hil::timeouts::TimeoutPolicy;
+use crate::plant::VehicleParams;
+use crate::report::trace::TraceWriter;
+use crate::sim::Sample;
+
+/// Arguments of `hillsim run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// CAN interface, e.g. vcan0 or can0.
+    #[arg(short = 'i', long = "interface")]
+    pub interface: String,
+    /// Your own DBC file (default: the built-in dbc/hillsim.dbc); needs --binding.
+    #[arg(long)]
+    pub dbc: Option<PathBuf>,
+    /// Binding of the plant's ports to your DBC's signals (TOML, as dbc/hillsim-binding.toml).
+    #[arg(long)]
+    pub binding: Option<PathBuf>,
+    /// Vehicle file (TOML, as scenarios/truck-9500.toml; default: that truck).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Write every received and sent frame here, in candump -l format.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Write the plant's outputs here as CSV (the columns of `hillsim sim`'s trace.csv), one
+    /// row per transmitted cycle.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Plant step and tick period [s].
+    #[arg(long, default_value_t = 0.001)]
+    pub dt: f64,
+    /// Ask for SCHED_FIFO priority N and locked memory for the physics thread.
+    #[arg(long)]
+    pub rt_priority: Option<i32>,
+    /// What a silent input feeds the plant: hold-last (default) or safe (zero torque).
+    #[arg(long, value_enum, default_value_t = TimeoutPolicy::HoldLast)]
+    pub timeout_policy: TimeoutPolicy,
+    /// Input timeout, in cycle times of the input's message.
+    #[arg(long, default_value_t = crate::hil::timeouts::DEFAULT_TIMEOUT_CYCLES)]
+    pub timeout_cycles: f64,
+    /// Stop after this many seconds (default: run until Ctrl-C or SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Open the interface for CAN FD frames.
+    #[arg(long)]
+    pub fd: bool,
+}
+
+fn refuse(what: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {what}");
+    ExitCode::from(2)
+}
+
+/// Runs the command.
+pub fn run(args: &RunArgs) -> ExitCode {
+    if !(args.dt > 0.0 && args.dt <= 0.1) {
+        return refuse(format!(
+            "--dt {}: must be above 0 and at most 0.1 s",
+            args.dt
+        ));
+    }
+    if !(args.timeout_cycles > 0.0 && args.timeout_cycles.is_finite()) {
+        return refuse("--timeout-cycles must be a positive number");
+    }
+    let vehicle = match &args.vehicle {
+        Some(p) => match load_vehicle(p) {
+            Ok(v) => v,
+            Err(e) => return refuse(e),
+        },
+        None => VehicleParams::default(),
+    };
+    let mut bench = match Bench::load(args.dbc.as_deref(), args.binding.as_deref(), vehicle) {
+        Ok(b) => b,
+        Err(e) => return refuse(e),
+    };
+    bench.policy = args.timeout_policy;
+    bench.timeout_cycles = args.timeout_cycles;
+    if !socketcan_available() {
+        return refuse(format!(
+            "cannot open {}: this kernel has no SocketCAN (socket(AF_CAN) fails with errno 97). \
+             Run `hillsim demo` for the in-process bus, or scripts/vcan-vm.sh to get a vcan0 in a VM",
+            args.interface
+        ));
+    }
+    let runtime = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: cannot start the I/O runtime: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    runtime.block_on(run_async(args, bench))
+}
+
+async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
+    let bus = match SocketCanBus::open(SocketCanConfig::new(&args.interface).with_fd(args.fd)) {
+        Ok(b) => b,
+        Err(e) => return refuse(format!("cannot open {}: {e}", args.interface)),
+    };
+    let log = match &args.log {
+        Some(p) => match CandumpLog::create(
+            p,
+            &args.interface,
+            WallClock::new(BusTime::monotonic_now(), SystemTime::now()),
+        ) {
+            Ok(l) => Some(l),
+            Err(e) => return refuse(format!("cannot write {}: {e}", p.display())),
+        },
+        None => None,
+    };
+    let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
+    let trace = match &args.trace {
+        Some(p) => match TraceWriter::create(p) {
+            Ok(w) => Some((p.clone(), w)),
+            Err(e) => return refuse(format!("cannot write {}: {e}", p.display())),
+        },
+        None => None,
+    };
+    let tracer = std::thread::spawn(move || {
+        let Some((path, mut w)) = trace else {
+            for _ in snap_rx {}
+            return Ok(());
+        };
+        for s in snap_rx {
+            w.row(&Sample {
+                out: s.outputs,
+                pressure_bar: s.brake_pressure_bar,
+            })
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        w.finish()
+            .map(|_| ())
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+    });
+    eprintln!(
+        "hillsim run: plant on {} (dt {} ms{}); Ctrl-C or SIGTERM stops it",
+        args.interface,
+        args.dt * 1e3,
+        args.duration
+            .map_or(String::new(), |d| format!(", for {d} s"))
+    );
+    let duration = args.duration;
+    let stop = async move {
+        let mut term =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
+        let term_fut = async {
+            match term.as_mut() {
+                Some(t) => {
+                    t.recv().await;
+                }
+                None => std::future::pending::<()>().await,
+            }
+        };
+        let sleep = async {
+            match duration {
+                Some(d) => tokio::time::sleep(Duration::from_secs_f64(d.max(0.0))).await,
+                None => std::future::pending::<()>().await,
+            }
+        };
+        tokio::select! {
+            _ = tokio::signal::ctrl_c() => {},
+            _ = term_fut => {},
+            _ = sleep => {},
+        }
+    };
+    let cfg = NodeConfig {
+        dt: Duration::from_secs_f64(args.dt),
+        rt_priority: args.rt_priority,
+    };
+    let outcome = run_node(
+        &bench,
+        bus,
+        cfg,
+        log.as_ref().map(|l| l.handle()),
+        Some(snap_tx),
+        stop,
+    )
+    .await;
+    let mut code = ExitCode::SUCCESS;
+    let outcome = match outcome {
+        Ok(o) => Some(o),
+        Err(e) => {
+            eprintln!("error: {e}");
+            code = ExitCode::from(1);
+            None
+        }
+    };
+    if let Some(l) = log {
+        match l.finish() {
+            Ok(n) => eprintln!(
+                "  log {}: {n} frames",
+                args.log
+                    .as_ref()
+                    .map_or(String::new(), |p| p.display().to_string())
+            ),
+            Err(e) => {
+                eprintln!("error: the log was not completed: {e}");
+                code = ExitCode::from(1);
+            }
+        }
+    }
+    match tracer.join() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => {
+            eprintln!("error: {e}");
+            code = ExitCode::from(1);
+        }
+        Err(_) => code = ExitCode::from(1),
+    }
+    if let Some(o) = outcome {
+        print!("{}", telemetry_text(&o));
+        println!("TELEMETRY {}", telemetry_json(&o));
+    }
+    code
+}

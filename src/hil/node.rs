@@ -1,0 +1,214 @@
+//! The plant node in real time: the physics thread of `crate::rt` ticking the plant, and the
+//! tokio side around it receiving, supervising, transmitting and logging frames on any
+//! [`Transport`] (SocketCAN on a bench, the in-process bus for the demo).
+//!
+//! Owns the wiring of a real-time run: the receive task (frames in, [`RxSupervisor`], the
+//! input mailbox), the transmit schedule (output mailbox, codec, frames out, each message on
+//! its own absolute `GenMsgCycleTime` schedule), the candump log, the hand-over of published
+//! snapshots to a recorder, and the stop. The physics thread never waits for any of these:
+//! inputs and outputs cross in latest-value mailboxes. It must not hold physics or codec logic.
+
+use std::future::Future;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+
+use tokio::sync::watch;
+
+use crate::bus::{BusCounters, BusTime, CanRx, CanTx, Transport};
+use crate::rt::{
+    mailbox, LoopConfig, LoopReport, MonoTime, PeriodicMessage, Physics, RealTimeLoop, Snapshot,
+    TxReport, TxScheduler,
+};
+
+use super::bench::Bench;
+use super::candump::LogHandle;
+use super::core::{OutputSnapshot, PlantCore};
+use super::ids;
+use super::inputs::{LatestInputs, RxCounts, RxSupervisor};
+use super::outputs::port_values;
+use super::timeouts::InputTimeouts;
+
+/// How a real-time run ticks.
+#[derive(Debug, Clone)]
+pub struct NodeConfig {
+    /// Plant step and tick period.
+    pub dt: Duration,
+    /// SCHED_FIFO priority for the physics thread (`--rt-priority`).
+    pub rt_priority: Option<i32>,
+}
+
+/// What a finished real-time run reports.
+#[derive(Debug)]
+pub struct NodeOutcome {
+    /// The physics thread's account: ticks, late ticks, lateness, input-apply latency.
+    pub loop_report: LoopReport,
+    /// The transmit schedule's account: sent, failed, period error per message.
+    pub tx: TxReport,
+    /// The receive side's counters.
+    pub rx: RxCounts,
+    /// The transport's counters at the end.
+    pub bus: BusCounters,
+    /// The `--rt-priority` outcome, as words, when it was refused.
+    pub rt_refused: Option<String>,
+    /// The last snapshot published.
+    pub last: OutputSnapshot,
+}
+
+/// The plant as the physics thread steps it (the bench's commands and timeouts included).
+struct HilPhysics {
+    core: PlantCore,
+}
+
+impl Physics for HilPhysics {
+    type Input = LatestInputs;
+    type Output = OutputSnapshot;
+
+    fn step(&mut self, input: &LatestInputs, dt: f64) {
+        // Frames carry CLOCK_MONOTONIC receive times (`crate::bus::time`): the timeouts are
+        // judged on the same clock.
+        self.core.tick(input, BusTime::monotonic_now(), dt);
+    }
+
+    fn output(&self) -> OutputSnapshot {
+        self.core.snapshot()
+    }
+}
+
+/// Runs the plant node on `transport` until `stop` completes. Every published snapshot that is
+/// new at a transmission goes to `snapshots` (for a trace or a person watching); every frame
+/// received and sent goes to `log`.
+pub async fn run_node<T: Transport>(
+    bench: &Bench,
+    transport: T,
+    cfg: NodeConfig,
+    log: Option<LogHandle>,
+    snapshots: Option<mpsc::Sender<OutputSnapshot>>,
+    stop: impl Future<Output = ()>,
+) -> Result<NodeOutcome, String> {
+    let (tx, mut rx) = transport.split();
+    let start = BusTime::monotonic_now();
+    let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, start);
+    let core =
+        PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy).map_err(|e| e.to_string())?;
+    let physics = HilPhysics { core };
+    let last = Arc::new(std::sync::Mutex::new(physics.output()));
+    let (mut input_w, input_r) = mailbox(LatestInputs::default());
+    let (output_w, mut output_r) = mailbox(Snapshot::initial(&physics));
+    let loop_cfg = LoopConfig {
+        rt_priority: cfg.rt_priority,
+        ..LoopConfig::with_dt(cfg.dt)
+    };
+    let stop_flag = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let running = RealTimeLoop::spawn(loop_cfg, physics, input_r, output_w, Arc::clone(&stop_flag))
+        .map_err(|e| format!("cannot start the physics thread: {e}"))?;
+    let rt_refused = match running.rt_outcome() {
+        Some(Err(e)) => Some(e.to_string()),
+        _ => None,
+    };
+
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let stopped = |mut r: watch::Receiver<bool>| async move {
+        let _ = r.wait_for(|v| *v).await;
+    };
+    let dropped = Arc::new(AtomicU64::new(0));
+
+    // Receive: supervise every frame, publish the latest accepted inputs.
+    let mut sup = RxSupervisor::new(&bench.db, &bench.binding);
+    let rx_log = log.clone();
+    let rx_dropped = Arc::clone(&dropped);
+    let rx_stop = stopped(stop_rx.clone());
+    let rx_task = tokio::spawn(async move {
+        tokio::pin!(rx_stop);
+        loop {
+            tokio::select! {
+                biased;
+                _ = &mut rx_stop => break,
+                f = rx.recv() => {
+                    let Some(f) = f else { break };
+                    if let Some(l) = &rx_log {
+                        l.frame(f.t, &f.frame);
+                    }
+                    if sup.on_frame(&f) == super::inputs::RxOutcome::Accepted {
+                        input_w.publish_at(*sup.latest(), MonoTime(f.t.as_nanos()));
+                    }
+                    rx_dropped.store(sup.counts().wrong_length, Ordering::Relaxed);
+                }
+            }
+        }
+        (sup.counts(), rx.counters())
+    });
+
+    // Transmit: each message on its own schedule, from the latest snapshot.
+    let messages = bench.tx_messages();
+    let periodic: Vec<PeriodicMessage> = messages
+        .iter()
+        .enumerate()
+        .map(|(i, m)| PeriodicMessage {
+            name: m.bound.message().name.clone(),
+            period: Duration::from_nanos(m.period_ns),
+            // Messages of one period are spread 200 us apart rather than sent in a burst.
+            offset: Duration::from_micros(200 * i as u64),
+        })
+        .collect();
+    let scheduler = TxScheduler::new(periodic).map_err(|e| e.to_string())?;
+    let mut last_steps = u64::MAX;
+    let last_tx = Arc::clone(&last);
+    let tx_for_send = tx.clone();
+    let send = move |i: usize, _ideal: MonoTime| -> bool {
+        let polled = output_r.poll().latest.value;
+        let mut snap = polled.output;
+        snap.tick_overruns = polled.late_ticks;
+        snap.frames_dropped = dropped.load(Ordering::Relaxed);
+        if polled.steps != last_steps {
+            last_steps = polled.steps;
+            if let Some(s) = &snapshots {
+                let _ = s.send(snap);
+            }
+        }
+        if let Ok(mut l) = last_tx.lock() {
+            *l = snap;
+        }
+        let values = port_values(&snap);
+        let mut data = [0u8; 64];
+        let m = &messages[i].bound;
+        let len = m.encode_array(&mut data, &values);
+        let Some(frame) = ids::frame(m.message(), &data[..len]) else {
+            return false;
+        };
+        match tx_for_send.send(&frame) {
+            Ok(t) => {
+                if let Some(l) = &log {
+                    l.frame(t, &frame);
+                }
+                true
+            }
+            Err(_) => false,
+        }
+    };
+    let tx_stop = stopped(stop_rx.clone());
+    let tx_task = tokio::spawn(scheduler.run(MonoTime::now(), tx_stop, send));
+
+    stop.await;
+    let _ = stop_tx.send(true);
+    let tx_report = tx_task
+        .await
+        .map_err(|e| e.to_string())?
+        .map_err(|e| e.to_string())?;
+    let (rx_counts, bus) = rx_task.await.map_err(|e| e.to_string())?;
+    let loop_report = tokio::task::spawn_blocking(move || running.stop_and_join())
+        .await
+        .map_err(|e| e.to_string())?;
+    let _ = bus;
+    let last = *last
+        .lock()
+        .map_err(|_| "transmit task panicked".to_string())?;
+    Ok(NodeOutcome {
+        loop_report,
+        tx: tx_report,
+        rx: rx_counts,
+        bus: tx.counters(),
+        rt_refused,
+        last,
+    })
+}
