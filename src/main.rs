@@ -21,6 +21,8 @@ enum Command {
     Demo(hillsim::cli::demo::DemoArgs),
     /// The plant in real time on a CAN interface (vcan0, can0): serve a brake ECU.
     Run(hillsim::cli::run::RunArgs),
+    /// The reference brake ECU (a law of SPEC 10a) as a separate node on a CAN interface.
+    Ecu(hillsim::cli::ecu::EcuArgs),
     /// DBC files: check, decode and encode frames.
     Dbc(hillsim::cli::dbc::DbcArgs),
 }
@@ -36,5 +38,6 @@ fn main() -> ExitCode {
         Command::Dbc(args) => hillsim::cli::dbc::run(args),
         Command::Demo(args) => hillsim::cli::demo::run(&args),
         Command::Run(args) => hillsim::cli::run::run(&args),
+        Command::Ecu(args) => hillsim::cli::ecu::run(&args),
     }
 }

@@ -5,5 +5,7 @@
 
 pub mod dbc;
 pub mod demo;
+pub mod ecu;
 pub mod run;
 pub mod sim;
+pub mod stop;

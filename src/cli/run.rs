@@ -164,30 +164,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
         args.duration
             .map_or(String::new(), |d| format!(", for {d} s"))
     );
-    let duration = args.duration;
-    let stop = async move {
-        let mut term =
-            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
-        let term_fut = async {
-            match term.as_mut() {
-                Some(t) => {
-                    t.recv().await;
-                }
-                None => std::future::pending::<()>().await,
-            }
-        };
-        let sleep = async {
-            match duration {
-                Some(d) => tokio::time::sleep(Duration::from_secs_f64(d.max(0.0))).await,
-                None => std::future::pending::<()>().await,
-            }
-        };
-        tokio::select! {
-            _ = tokio::signal::ctrl_c() => {},
-            _ = term_fut => {},
-            _ = sleep => {},
-        }
-    };
+    let stop = super::stop::stop_signal(args.duration);
     let cfg = NodeConfig {
         dt: Duration::from_secs_f64(args.dt),
         rt_priority: args.rt_priority,

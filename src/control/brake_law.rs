@@ -9,7 +9,7 @@ use crate::plant::brake::pressure_for_torque;
 use crate::plant::VehicleParams;
 
 /// Which law.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum LawKind {
     /// Release for good once `x` first reaches `e` (eq. 34; unsafe, P10).

@@ -1,0 +1,96 @@
+//! `hillsim ecu --law paper|safe -i IFACE`: the reference brake ECU as a separate node that
+//! only talks CAN. It reads EngineTorque and BodyMotion, runs a brake law of SPEC section 10a
+//! and sends BrakePressure every 10 ms (see `crate::ecu::brake`; `examples/brake_ecu.rs` is
+//! the same logic written out for copying).
+//!
+//! Owns the command's arguments and exit codes (0 after Ctrl-C, SIGTERM or `--duration`; 2 for
+//! a bad vehicle file or an interface that cannot be opened). It must not hold the law itself.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Args;
+
+use crate::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
+use crate::codec::builtin_database;
+use crate::config::load_vehicle;
+use crate::control::brake_law::LawKind;
+use crate::ecu::task::run_ecu;
+use crate::ecu::BrakeEcu;
+use crate::plant::VehicleParams;
+
+/// Arguments of `hillsim ecu`.
+#[derive(Debug, Args)]
+pub struct EcuArgs {
+    /// The brake law: paper (releases once x reaches e; unsafe, P10) or safe.
+    #[arg(long, value_enum)]
+    pub law: LawKind,
+    /// CAN interface, e.g. vcan0.
+    #[arg(short = 'i', long = "interface")]
+    pub interface: String,
+    /// Vehicle file the law is tuned for (default: the built-in truck).
+    #[arg(long)]
+    pub vehicle: Option<PathBuf>,
+    /// Holding torque as a multiple of the grade torque G_a sin(alpha) r_dh.
+    #[arg(long, default_value_t = 1.2)]
+    pub hold_factor: f64,
+    /// Stop after this many seconds (default: until Ctrl-C or SIGTERM).
+    #[arg(long)]
+    pub duration: Option<f64>,
+}
+
+/// Runs the command.
+pub fn run(args: &EcuArgs) -> ExitCode {
+    let refuse = |what: String| {
+        eprintln!("error: {what}");
+        ExitCode::from(2)
+    };
+    let vehicle = match &args.vehicle {
+        Some(p) => match load_vehicle(p) {
+            Ok(v) => v,
+            Err(e) => return refuse(e.to_string()),
+        },
+        None => VehicleParams::default(),
+    };
+    if !(args.hold_factor > 0.0 && args.hold_factor.is_finite()) {
+        return refuse("--hold-factor must be a positive number".into());
+    }
+    if !socketcan_available() {
+        return refuse(format!(
+            "cannot open {}: this kernel has no SocketCAN (errno 97); see scripts/vcan-vm.sh",
+            args.interface
+        ));
+    }
+    let ecu = match BrakeEcu::new(&builtin_database(), args.law, vehicle, args.hold_factor) {
+        Ok(e) => e,
+        Err(e) => return refuse(e.to_string()),
+    };
+    let runtime = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(r) => r,
+        Err(e) => return refuse(format!("cannot start the I/O runtime: {e}")),
+    };
+    runtime.block_on(async {
+        let bus = match SocketCanBus::open(SocketCanConfig::new(&args.interface)) {
+            Ok(b) => b,
+            Err(e) => return refuse(format!("cannot open {}: {e}", args.interface)),
+        };
+        eprintln!(
+            "hillsim ecu: {:?} brake law on {}",
+            args.law, args.interface
+        );
+        let stop = super::stop::stop_signal(args.duration);
+        let ecu = run_ecu(ecu, bus, stop).await;
+        eprintln!(
+            "hillsim ecu: stopped; brake {}",
+            if ecu.released() {
+                "released"
+            } else {
+                "still holding"
+            }
+        );
+        ExitCode::SUCCESS
+    })
+}
