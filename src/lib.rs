@@ -6,6 +6,7 @@
 pub mod cli;
 pub mod config;
 pub mod control;
+pub mod hsa;
 pub mod plant;
 pub mod report;
 pub mod sim;

@@ -21,7 +21,7 @@
 mod error;
 mod scenario;
 mod table;
-mod toml_reader;
+pub(crate) mod toml_reader;
 mod vehicle;
 
 pub use error::{ConfigError, Location, CONFIG_EXIT_CODE};
@@ -30,4 +30,6 @@ pub use scenario::{
     DEFAULT_HOLD_FACTOR, DEFAULT_OUTPUT_EVERY_S,
 };
 pub use table::{Table, TableError};
+// For the test-scenario loader of `crate::hsa`, which shares the vehicle and stimulus forms.
+pub(crate) use scenario::{positive, read_run_basics, RunBasics};
 pub use vehicle::{load_vehicle, parse_vehicle};

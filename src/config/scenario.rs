@@ -133,6 +133,79 @@ fn scenario_from_source(src: &Source) -> Result<Scenario, ConfigError> {
     let mut top = Fields::new(src, doc.get_ref(), 0..0, String::new());
     top.refuse_unknown(TOP_KEYS)?;
 
+    let RunBasics {
+        name,
+        description,
+        duration_s,
+        dt_s,
+        vehicle,
+        vehicle_file,
+        drive,
+    } = read_run_basics(src, &mut top)?;
+    let output_every_s = match top.get("output_every_s") {
+        Some(e) => {
+            let out = positive(&e)?;
+            check_output_interval(&e, out, dt_s)?;
+            out
+        }
+        None => {
+            // The default must suit the step the user chose; refuse rather than silently
+            // pick another interval.
+            let ratio = DEFAULT_OUTPUT_EVERY_S / dt_s;
+            if ratio < 1.0 - MULTIPLE_TOLERANCE || !is_whole(ratio) {
+                let e = top
+                    .get("dt_s")
+                    .expect("only a written dt_s can break the default");
+                return Err(e.error(format_args!(
+                    "= {dt_s} s is not a whole fraction of the default output_every_s = \
+                     {DEFAULT_OUTPUT_EVERY_S} s; write output_every_s as a whole number of steps"
+                )));
+            }
+            DEFAULT_OUTPUT_EVERY_S
+        }
+    };
+
+    let brake = match top.get("brake") {
+        Some(b) => read_brake(&b)?,
+        None => {
+            return Err(top.error(
+                "the file lacks the required table [brake] (write `points = [[0.0, 0.0]]` \
+                 under it for no brake)",
+            ))
+        }
+    };
+
+    Ok(Scenario {
+        name,
+        description,
+        path: src.path.clone(),
+        vehicle_file,
+        duration_s,
+        dt_s,
+        output_every_s,
+        vehicle,
+        drive,
+        brake,
+    })
+}
+
+/// What an offline scenario and a test scenario (`crate::hsa`) share: `name`, `description`,
+/// `duration_s`, `dt_s`, the vehicle and exactly one of `[torque]` and `[fuel]`.
+pub(crate) struct RunBasics {
+    pub name: String,
+    pub description: String,
+    pub duration_s: f64,
+    pub dt_s: f64,
+    pub vehicle: VehicleParams,
+    pub vehicle_file: Option<PathBuf>,
+    pub drive: Drive,
+}
+
+/// Reads the shared keys of `top` (the file's top-level table).
+pub(crate) fn read_run_basics(
+    src: &Source,
+    top: &mut Fields<'_, '_>,
+) -> Result<RunBasics, ConfigError> {
     let name = match top.get("name") {
         Some(e) => non_empty(&e)?.to_string(),
         None => src
@@ -165,29 +238,6 @@ fn scenario_from_source(src: &Source) -> Result<Scenario, ConfigError> {
         }
         None => DEFAULT_DT_S,
     };
-    let output_every_s = match top.get("output_every_s") {
-        Some(e) => {
-            let out = positive(&e)?;
-            check_output_interval(&e, out, dt_s)?;
-            out
-        }
-        None => {
-            // The default must suit the step the user chose; refuse rather than silently
-            // pick another interval.
-            let ratio = DEFAULT_OUTPUT_EVERY_S / dt_s;
-            if ratio < 1.0 - MULTIPLE_TOLERANCE || !is_whole(ratio) {
-                let e = top
-                    .get("dt_s")
-                    .expect("only a written dt_s can break the default");
-                return Err(e.error(format_args!(
-                    "= {dt_s} s is not a whole fraction of the default output_every_s = \
-                     {DEFAULT_OUTPUT_EVERY_S} s; write output_every_s as a whole number of steps"
-                )));
-            }
-            DEFAULT_OUTPUT_EVERY_S
-        }
-    };
-
     let (vehicle, vehicle_file) = read_vehicle(src, top.get("vehicle"))?;
 
     let drive = match (top.get("torque"), top.get("fuel")) {
@@ -219,27 +269,14 @@ fn scenario_from_source(src: &Source) -> Result<Scenario, ConfigError> {
         );
     }
 
-    let brake = match top.get("brake") {
-        Some(b) => read_brake(&b)?,
-        None => {
-            return Err(top.error(
-                "the file lacks the required table [brake] (write `points = [[0.0, 0.0]]` \
-                 under it for no brake)",
-            ))
-        }
-    };
-
-    Ok(Scenario {
+    Ok(RunBasics {
         name,
         description,
-        path: src.path.clone(),
-        vehicle_file,
         duration_s,
         dt_s,
-        output_every_s,
         vehicle,
+        vehicle_file,
         drive,
-        brake,
     })
 }
 
@@ -251,7 +288,7 @@ fn non_empty<'a>(e: &Entry<'a, '_>) -> Result<&'a str, ConfigError> {
     Ok(s)
 }
 
-fn positive(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
+pub(crate) fn positive(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
     let x = e.finite_number()?;
     if x <= 0.0 {
         return Err(e.error(format_args!("must be greater than 0, found {x}")));
