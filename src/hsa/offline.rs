@@ -122,8 +122,9 @@ pub fn record_offline(
     })
 }
 
-/// Loads every scenario, refusing the batch (exit 2) when any is bad or needs a bus, then runs
-/// each offline, prints its verdicts, writes `out_dir/<name>/plot.png` and `trace.csv` when
+/// Loads every scenario, refusing the batch (exit 2) when any is bad or needs a bus, or two
+/// share a name, then runs each offline, prints its verdicts, writes
+/// `out_dir/<folder_name(name)>/plot.png` and `trace.csv` when
 /// `out_dir` is given, and the JUnit and JSON reports when asked. Returns 0 when all pass, 1
 /// when any assertion fails (or a report cannot be written), 2 on a refused scenario.
 pub fn run_offline(
@@ -152,6 +153,18 @@ pub fn run_offline(
     if scenario_paths.is_empty() {
         eprintln!("error: no test scenario given");
         return EXIT_BAD_SCENARIO;
+    }
+    for (i, a) in scenarios.iter().enumerate() {
+        if let Some(b) = scenarios[..i].iter().find(|b| b.name == a.name) {
+            eprintln!(
+                "error: {} and {} are both named `{}`: their reports would mix; give one \
+                 another `name`",
+                b.path.display(),
+                a.path.display(),
+                a.name
+            );
+            refused = true;
+        }
     }
     if refused {
         eprintln!("error: no scenario was run (a scenario was refused; see above)");
@@ -192,13 +205,33 @@ pub fn run_offline(
     }
 }
 
+/// The output folder for a scenario name: characters other than letters, digits, `.`, `-`
+/// and `_` become `_`, so that a name cannot lead out of the output folder.
+pub fn folder_name(name: &str) -> String {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if clean.chars().all(|c| c == '.') {
+        clean.replace('.', "_")
+    } else {
+        clean
+    }
+}
+
 /// Runs one scenario; the flag is false when an output file could not be written (the
 /// verdicts stand regardless).
 fn run_one(
     s: &TestScenario,
     out_dir: Option<&Path>,
 ) -> Result<(ScenarioResult, bool), OfflineError> {
-    let dir = out_dir.map(|d| d.join(&s.name));
+    let dir = out_dir.map(|d| d.join(folder_name(&s.name)));
     let mut ok = true;
     let mut trace = None;
     if let Some(d) = &dir {

@@ -21,17 +21,17 @@ pub fn limit_marks(scenario: &TestScenario, record: &TestRecord) -> PlotMarks {
             Check::MaxRollback { limit_m } => m.hlines.push(Mark::new(
                 -limit_m,
                 Axis::Displacement,
-                format!("{}: x >= -{limit_m} m", a.name),
+                format!("roll-back limit -{limit_m} m"),
             )),
             Check::MinRollback { limit_m } => m.hlines.push(Mark::new(
                 -limit_m,
                 Axis::Displacement,
-                format!("{}: x reaches -{limit_m} m", a.name),
+                format!("roll-back expected -{limit_m} m"),
             )),
             Check::MaxTimeToMoveOff { limit_s } => m.vlines.push(Mark::new(
                 *limit_s,
                 Axis::Time,
-                format!("{}: moved off by {limit_s} s", a.name),
+                format!("move-off limit {limit_s} s"),
             )),
             Check::BrakeReleasedWithin { limit_s } => {
                 m.hlines.push(Mark::new(
@@ -43,14 +43,14 @@ pub fn limit_marks(scenario: &TestScenario, record: &TestRecord) -> PlotMarks {
                     m.vlines.push(Mark::new(
                         t0 + limit_s,
                         Axis::Time,
-                        format!("{}: released by {:.2} s", a.name, t0 + limit_s),
+                        format!("release deadline {:.2} s", t0 + limit_s),
                     ));
                 }
             }
             Check::ExpectInputTimeout { by_s: Some(by), .. } => m.vlines.push(Mark::new(
                 *by,
                 Axis::Time,
-                format!("{}: timeout by {by} s", a.name),
+                format!("timeout expected by {by} s"),
             )),
             _ => {}
         }

@@ -7,6 +7,7 @@
 
 use serde::Serialize;
 
+use super::fault::Fault;
 use crate::plant::{Phase, RearMode};
 
 /// One sample of the plant as the runner saw it (every plant step, or every output interval).
@@ -112,6 +113,29 @@ pub struct MessageTiming {
     pub periods: Option<PeriodStats>,
 }
 
+impl MessageTiming {
+    /// The timing of a message from the times its frames were seen [s] (in order; a period is
+    /// the difference of neighbours). `nominal_period_s` is the DBC's cycle time, `None` or 0
+    /// for an event message.
+    pub fn from_arrivals(
+        name: impl Into<String>,
+        id: u32,
+        direction: Direction,
+        nominal_period_s: Option<f64>,
+        arrivals_s: &[f64],
+    ) -> MessageTiming {
+        let periods: Vec<f64> = arrivals_s.windows(2).map(|w| w[1] - w[0]).collect();
+        MessageTiming {
+            name: name.into(),
+            id,
+            direction,
+            nominal_period_s: nominal_period_s.filter(|p| *p > 0.0),
+            frames: arrivals_s.len() as u64,
+            periods: PeriodStats::from_periods(&periods),
+        }
+    }
+}
+
 /// What one declared fault did during the run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FaultFiring {
@@ -125,6 +149,27 @@ pub struct FaultFiring {
     pub first_s: Option<f64>,
     /// Last time it acted [s].
     pub last_s: Option<f64>,
+}
+
+impl FaultFiring {
+    /// The entry for `fault`, not fired yet (a runner makes one per fault and calls
+    /// [`FaultFiring::fired`] each time the fault acts).
+    pub fn new(fault: &Fault) -> FaultFiring {
+        FaultFiring {
+            fault_index: fault.index,
+            description: fault.describe(),
+            count: 0,
+            first_s: None,
+            last_s: None,
+        }
+    }
+
+    /// Notes that the fault acted at time `t_s` [s].
+    pub fn fired(&mut self, t_s: f64) {
+        self.count += 1;
+        self.first_s.get_or_insert(t_s);
+        self.last_s = Some(t_s);
+    }
 }
 
 /// Everything a runner hands to the verdict layer.
