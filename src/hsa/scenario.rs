@@ -117,7 +117,9 @@ impl TestScenario {
     pub fn bus_requirements(&self) -> Vec<String> {
         let mut needs = Vec::new();
         if !self.faults.is_empty() {
-            needs.push(format!("faults ({} [[fault]] entries)", self.faults.len()));
+            let n = self.faults.len();
+            let entries = if n == 1 { "entry" } else { "entries" };
+            needs.push(format!("faults ({n} [[fault]] {entries})"));
         }
         if !matches!(self.ecu, Ecu::Builtin { .. }) {
             needs.push(format!("ecu kind = \"{}\"", self.ecu.kind_name()));
