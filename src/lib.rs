@@ -10,6 +10,7 @@ pub mod config;
 pub mod control;
 pub mod ecu;
 pub mod hil;
+pub mod hsa;
 pub mod plant;
 pub mod ports;
 pub mod report;
