@@ -42,6 +42,8 @@ pub struct TickView<'a> {
     pub latest: &'a LatestInputs,
     /// The plant's events in the tick.
     pub events: &'a [Event],
+    /// Every frame on the bus in the tick, as the log tap saw it.
+    pub frames: &'a [TimestampedFrame],
 }
 
 /// Counters of a finished run.
@@ -73,8 +75,10 @@ pub trait PlantFrameFilter {
     );
     /// Frames held back that are due at `now`.
     fn release(&mut self, now: BusTime, out: &mut Vec<TimestampedFrame>);
-    /// A frame the plant is about to send: `None` drops it.
+    /// A frame the plant is about to send: `None` drops it (or holds it back).
     fn on_send(&mut self, now: BusTime, frame: Frame) -> Option<Frame>;
+    /// Frames the plant sends that were held back and are due at `now`.
+    fn release_tx(&mut self, _now: BusTime, _out: &mut Vec<Frame>) {}
 }
 
 /// Passes every frame unchanged.
@@ -116,6 +120,8 @@ pub fn run_lockstep(
     let mut tx_failed = 0u64;
     let mut frames_on_bus = 0u64;
     let mut handed = Vec::new();
+    let mut delayed = Vec::new();
+    let mut on_bus = Vec::new();
     let dt_ns = (cfg.dt_s * 1e9).round() as u64;
     let ticks = (cfg.duration_s / cfg.dt_s).round() as u64;
     let mut data = [0u8; 64];
@@ -142,6 +148,14 @@ pub fn run_lockstep(
         let mut snapshot = core.snapshot();
         snapshot.frames_dropped = rx.counts().wrong_length;
         let values = port_values(&snapshot);
+        delayed.clear();
+        filter.release_tx(now, &mut delayed);
+        for frame in &delayed {
+            match plant_node.send(frame) {
+                Ok(_) => {}
+                Err(_) => tx_failed += 1,
+            }
+        }
         for (i, m) in tx_messages.iter().enumerate() {
             if !schedules[i].due(now) {
                 continue;
@@ -157,17 +171,20 @@ pub fn run_lockstep(
                 }
             }
         }
+        on_bus.clear();
         while let Some(f) = tap.try_recv() {
             frames_on_bus += 1;
             if let Some(log) = log {
                 log.frame(f.t, &f.frame);
             }
+            on_bus.push(f);
         }
         on_tick(TickView {
             t: now,
             snapshot: &snapshot,
             latest: &latest,
             events: &events,
+            frames: &on_bus,
         });
     }
     Ok(LockstepReport {

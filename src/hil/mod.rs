@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod candump;
 pub mod core;
+pub mod faults;
 pub mod ids;
 pub mod inputs;
 pub mod lockstep;
@@ -17,3 +18,4 @@ pub mod outputs;
 pub mod schedule;
 pub mod telemetry;
 pub mod timeouts;
+pub mod virtual_test;
