@@ -73,10 +73,7 @@ pub struct FaultInjector {
     rng: SplitMix64,
     held_rx: VecDeque<(BusTime, TimestampedFrame)>,
     held_tx: VecDeque<(BusTime, Frame)>,
-}
-
-fn seconds(t: BusTime) -> f64 {
-    t.as_nanos() as f64 * 1e-9
+    origin: BusTime,
 }
 
 impl FaultInjector {
@@ -130,7 +127,14 @@ impl FaultInjector {
             rng: SplitMix64::new(seed),
             held_rx: VecDeque::new(),
             held_tx: VecDeque::new(),
+            origin: BusTime::ZERO,
         })
+    }
+
+    /// Fault windows count from `origin` (the start of the run; 0 in virtual time).
+    pub fn with_origin(mut self, origin: BusTime) -> Self {
+        self.origin = origin;
+        self
     }
 
     /// Which fault fired how often, and when.
@@ -146,7 +150,7 @@ impl FaultInjector {
         direction: Direction,
         mut frame: Frame,
     ) -> Option<(Frame, u64)> {
-        let t = seconds(now);
+        let t = now.as_nanos().saturating_sub(self.origin.as_nanos()) as f64 * 1e-9;
         let mut delay_ns = 0u64;
         for a in self.faults.iter_mut() {
             if a.fault.direction != direction || !a.fault.window.contains(t) {

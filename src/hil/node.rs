@@ -10,7 +10,7 @@
 
 use std::future::Future;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{mpsc, Arc};
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
 use tokio::sync::watch;
@@ -25,7 +25,8 @@ use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
 use super::ids;
-use super::inputs::{LatestInputs, RxCounts, RxSupervisor};
+use super::inputs::{LatestInputs, RxCounts, RxOutcome, RxSupervisor};
+use super::lockstep::{NoFaults, PlantFrameFilter};
 use super::outputs::port_values;
 use super::timeouts::InputTimeouts;
 
@@ -86,6 +87,21 @@ pub async fn run_node<T: Transport>(
     snapshots: Option<mpsc::Sender<OutputSnapshot>>,
     stop: impl Future<Output = ()>,
 ) -> Result<NodeOutcome, String> {
+    run_node_filtered(bench, transport, cfg, log, snapshots, Arc::new(Mutex::new(NoFaults)), stop).await
+}
+
+/// [`run_node`] with the plant's received and sent frames passed through `filter` (fault
+/// injection). The filter is shared by the receive task and the transmit schedule only; the
+/// physics thread never touches it.
+pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'static>(
+    bench: &Bench,
+    transport: T,
+    cfg: NodeConfig,
+    log: Option<LogHandle>,
+    snapshots: Option<mpsc::Sender<OutputSnapshot>>,
+    filter: Arc<Mutex<F>>,
+    stop: impl Future<Output = ()>,
+) -> Result<NodeOutcome, String> {
     let (tx, mut rx) = transport.split();
     let start = BusTime::monotonic_now();
     let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, start);
@@ -118,9 +134,15 @@ pub async fn run_node<T: Transport>(
     let rx_log = log.clone();
     let rx_dropped = Arc::clone(&dropped);
     let rx_stop = stopped(stop_rx.clone());
+    let rx_filter = Arc::clone(&filter);
     let rx_task = tokio::spawn(async move {
         tokio::pin!(rx_stop);
+        let mut handed = Vec::new();
+        // Frames a filter holds back (a delay fault) are released on this 1 ms tick.
+        let mut release = tokio::time::interval(Duration::from_millis(1));
+        release.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
+            handed.clear();
             tokio::select! {
                 biased;
                 _ = &mut rx_stop => break,
@@ -129,11 +151,23 @@ pub async fn run_node<T: Transport>(
                     if let Some(l) = &rx_log {
                         l.frame(f.t, &f.frame);
                     }
-                    if sup.on_frame(&f) == super::inputs::RxOutcome::Accepted {
-                        input_w.publish_at(*sup.latest(), MonoTime(f.t.as_nanos()));
+                    if let Ok(mut flt) = rx_filter.lock() {
+                        flt.on_receive(BusTime::monotonic_now(), f, &mut handed);
                     }
-                    rx_dropped.store(sup.counts().wrong_length, Ordering::Relaxed);
                 }
+                _ = release.tick() => {
+                    if let Ok(mut flt) = rx_filter.lock() {
+                        flt.release(BusTime::monotonic_now(), &mut handed);
+                    }
+                }
+            }
+            for f in &handed {
+                if sup.on_frame(f) == RxOutcome::Accepted {
+                    input_w.publish_at(*sup.latest(), MonoTime(f.t.as_nanos()));
+                }
+            }
+            if !handed.is_empty() {
+                rx_dropped.store(sup.counts().wrong_length, Ordering::Relaxed);
             }
         }
         (sup.counts(), rx.counters())
