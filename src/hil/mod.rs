@@ -7,6 +7,7 @@
 //! each of those stays in its own module, and this one only wires them together.
 
 pub mod bench;
+pub mod bus_test;
 pub mod candump;
 pub mod core;
 pub mod faults;

@@ -1,0 +1,185 @@
+//! A test scenario run over a real CAN interface (`hillsim test -i IFACE`): the plant node in
+//! real time, the scripted engine as its own node, and the ECU under test either built in (its
+//! own node), already on the bus, or a command spawned for the run and stopped after it; the
+//! scenario's faults applied in the plant's bus layer; a monitor node recording when every
+//! message appeared on the bus.
+//!
+//! Owns the set-up and tear-down of such a run and the [`TestRecord`] it yields. It must not
+//! judge: `crate::hsa::evaluate` does.
+
+use std::collections::BTreeMap;
+use std::process::{Child, Command, Stdio};
+use std::sync::{mpsc, Arc, Mutex};
+use std::time::Duration;
+
+use tokio::sync::watch;
+
+use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
+use crate::config::Drive;
+use crate::ecu::task::run_ecu;
+use crate::ecu::{BrakeEcu, EngineEcu};
+use crate::hsa::record::{Direction, MessageTiming, RecordSample, TestRecord};
+use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
+use crate::plant::Plant;
+use crate::sim::Sample;
+
+use super::bench::Bench;
+use super::core::OutputSnapshot;
+use super::faults::FaultInjector;
+use super::ids;
+use super::node::{run_node_filtered, NodeConfig};
+
+fn open(iface: &str) -> Result<SocketCanBus, String> {
+    SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
+}
+
+/// Stops a spawned ECU: SIGTERM, then SIGKILL after a second.
+fn stop_child(mut child: Child) {
+    let pid = child.id() as libc::pid_t;
+    // SAFETY: kill(2) on the child's own pid.
+    unsafe {
+        libc::kill(pid, libc::SIGTERM);
+    }
+    for _ in 0..20 {
+        if let Ok(Some(_)) = child.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
+/// Runs `ts` on `iface` in real time; every published snapshot also goes to `row`.
+pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) -> Result<TestRecord, String> {
+    let where_ = ts.path.display().to_string();
+    let bench = Bench::builtin(ts.vehicle.clone());
+    let engine = match &ts.drive {
+        Drive::Torque { kind, table } => EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
+            .map_err(|e| format!("{where_}: {e}"))?,
+        Drive::Fuel { .. } => {
+            return Err(format!("{where_}: [fuel] has no CAN side; a bus run needs a [torque] table"))
+        }
+    };
+    let builtin = match &ts.ecu {
+        EcuSpec::Builtin { law, hold_factor } => Some(
+            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor).map_err(|e| format!("{where_}: {e}"))?,
+        ),
+        _ => None,
+    };
+    let child = match ts.ecu.command_for(iface) {
+        Some(argv) if !argv.is_empty() => {
+            let child = Command::new(&argv[0])
+                .args(&argv[1..])
+                .stdin(Stdio::null())
+                .spawn()
+                .map_err(|e| format!("{where_}: cannot start the ECU `{}`: {e}", argv.join(" ")))?;
+            if let EcuSpec::Command { startup_s, .. } = &ts.ecu {
+                std::thread::sleep(Duration::from_secs_f64(*startup_s));
+            }
+            Some(child)
+        }
+        _ => None,
+    };
+    let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
+    let sent: Vec<u32> = bench.tx_messages().iter().map(|m| m.bound.message().id.id).collect();
+    let result = runtime.block_on(async {
+        let plant_bus = open(iface)?;
+        let engine_bus = open(iface)?;
+        let mut monitor = open(iface)?;
+        let start = BusTime::monotonic_now();
+        let injector = FaultInjector::new(&bench.db, &ts.faults, ts.seed)
+            .map_err(|e| format!("{where_}: {e}"))?
+            .with_origin(start);
+        let injector = Arc::new(Mutex::new(injector));
+        let (stop_tx, stop_rx) = watch::channel(false);
+        let stopped = |mut r: watch::Receiver<bool>| async move {
+            let _ = r.wait_for(|v| *v).await;
+        };
+        let monitor_stop = stopped(stop_rx.clone());
+        let monitor_task = tokio::spawn(async move {
+            let mut arrivals: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+            tokio::pin!(monitor_stop);
+            loop {
+                tokio::select! {
+                    biased;
+                    _ = &mut monitor_stop => break,
+                    f = monitor.recv() => {
+                        let Some(f) = f else { break };
+                        let t = f.t.as_nanos().saturating_sub(start.as_nanos()) as f64 * 1e-9;
+                        arrivals.entry(ids::to_codec(f.frame.id()).id).or_default().push(t);
+                    }
+                }
+            }
+            arrivals
+        });
+        let brake_task = match builtin {
+            Some(b) => {
+                let bus = open(iface)?;
+                Some(tokio::spawn(run_ecu(b, bus, stopped(stop_rx.clone()))))
+            }
+            None => None,
+        };
+        let engine_task = tokio::spawn(run_ecu(engine, engine_bus, stopped(stop_rx.clone())));
+        let cfg = NodeConfig { dt: Duration::from_secs_f64(ts.dt_s), rt_priority: None };
+        let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
+        let outcome = run_node_filtered(&bench, plant_bus, cfg, None, Some(snap_tx), Arc::clone(&injector), stop).await;
+        let _ = stop_tx.send(true);
+        let _ = engine_task.await;
+        if let Some(t) = brake_task {
+            let _ = t.await;
+        }
+        let arrivals = monitor_task.await.map_err(|e| e.to_string())?;
+        let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
+        outcome.map(|o| (o, arrivals, firings))
+    });
+    if let Some(c) = child {
+        stop_child(c);
+    }
+    let (_outcome, arrivals, firings) = result?;
+    let mut samples = Vec::new();
+    for s in snap_rx.try_iter() {
+        let o = &s.outputs;
+        samples.push(RecordSample {
+            t: o.t,
+            x: o.x,
+            v: o.v,
+            accel: o.accel,
+            m_k: o.m_k,
+            m_fw: o.m_fw,
+            brake_pressure_bar: s.brake_pressure_bar,
+            phase: o.phase,
+            rear_mode: o.rear_mode,
+            stuck: o.stuck,
+            torque_timeout: s.timeouts.torque,
+            brake_timeout: s.timeouts.brake,
+        });
+        row(&Sample { out: *o, pressure_bar: s.brake_pressure_bar });
+    }
+    let messages = bench
+        .db
+        .messages
+        .iter()
+        .filter(|m| !m.id.extended)
+        .map(|m| {
+            let direction = if sent.contains(&m.id.id) { Direction::Tx } else { Direction::Rx };
+            let at = arrivals.get(&m.id.id).map_or(&[][..], |v| v.as_slice());
+            MessageTiming::from_arrivals(m.name.clone(), m.id.id, direction, m.cycle_time_ms.map(|ms| ms as f64 * 1e-3), at)
+        })
+        .collect();
+    Ok(TestRecord {
+        runner: format!("bus {iface}"),
+        samples,
+        messages,
+        faults_fired: firings,
+        m_k_roll: plant.m_k_roll(),
+        p0_bar: ts.vehicle.p0_bar,
+        e_m: plant.e(),
+    })
+}
