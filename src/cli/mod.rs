@@ -3,4 +3,6 @@
 //! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
 //! logic.
 
+pub mod dbc;
+pub mod demo;
 pub mod sim;
