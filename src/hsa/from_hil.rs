@@ -12,21 +12,12 @@ use crate::hil::lockstep::TickView;
 /// The record sample of one tick: the plant's outputs, the brake pressure as the plant
 /// received it (after faults), and the input-timeout flags.
 pub fn sample_of_tick(view: &TickView) -> RecordSample {
-    let o = &view.snapshot.outputs;
-    RecordSample {
-        t: o.t,
-        x: o.x,
-        v: o.v,
-        accel: o.accel,
-        m_k: o.m_k,
-        m_fw: o.m_fw,
-        brake_pressure_bar: view.latest.brake_pressure,
-        phase: o.phase,
-        rear_mode: o.rear_mode,
-        stuck: o.stuck,
-        torque_timeout: view.snapshot.timeouts.torque,
-        brake_timeout: view.snapshot.timeouts.brake,
-    }
+    RecordSample::from_outputs(
+        &view.snapshot.outputs,
+        view.latest.brake_pressure,
+        view.snapshot.timeouts.torque,
+        view.snapshot.timeouts.brake,
+    )
 }
 
 /// Arrival times of the watched messages, by CAN identifier.

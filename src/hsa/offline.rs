@@ -76,21 +76,7 @@ pub fn offline_scenario(ts: &TestScenario) -> Result<Scenario, OfflineError> {
 
 /// A record sample from an offline row (no bus: the timeout flags are false).
 pub fn sample_of(s: &Sample) -> RecordSample {
-    let o = &s.out;
-    RecordSample {
-        t: o.t,
-        x: o.x,
-        v: o.v,
-        accel: o.accel,
-        m_k: o.m_k,
-        m_fw: o.m_fw,
-        brake_pressure_bar: s.pressure_bar,
-        phase: o.phase,
-        rear_mode: o.rear_mode,
-        stuck: o.stuck,
-        torque_timeout: false,
-        brake_timeout: false,
-    }
+    RecordSample::from_outputs(&s.out, s.pressure_bar, false, false)
 }
 
 /// Runs `ts` offline and returns its record (`runner = "offline"`, no messages, no faults);

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use super::fault::Fault;
-use crate::plant::{Phase, RearMode};
+use crate::plant::{Outputs, Phase, RearMode};
 
 /// One sample of the plant as the runner saw it (every plant step, or every output interval).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -38,6 +38,32 @@ pub struct RecordSample {
     pub torque_timeout: bool,
     /// The plant's brake-pressure input timed out (bus runners only; always false offline).
     pub brake_timeout: bool,
+}
+
+impl RecordSample {
+    /// The sample of the plant's `outputs`, with the brake pressure it applied and the
+    /// input-timeout flags.
+    pub fn from_outputs(
+        o: &Outputs,
+        brake_pressure_bar: f64,
+        torque_timeout: bool,
+        brake_timeout: bool,
+    ) -> RecordSample {
+        RecordSample {
+            t: o.t,
+            x: o.x,
+            v: o.v,
+            accel: o.accel,
+            m_k: o.m_k,
+            m_fw: o.m_fw,
+            brake_pressure_bar,
+            phase: o.phase,
+            rear_mode: o.rear_mode,
+            stuck: o.stuck,
+            torque_timeout,
+            brake_timeout,
+        }
+    }
 }
 
 /// Statistics of the measured periods of one message [s].
