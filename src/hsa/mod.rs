@@ -3,8 +3,7 @@
 //!
 //! Owns `scenarios/hsa/*.toml`'s format (`scenario`, `fault`, `assertion`), the record every
 //! runner hands over (`record`), the measurements and verdicts (`measure`, `evaluate`), the
-//! reports (`console`, `junit`, `json`, `plot`), the glue that fills a record from a bus run
-//! (`from_hil`) and the offline path (`offline`), which runs a
+//! reports (`console`, `junit`, `json`, `plot`) and the offline path (`offline`), which runs a
 //! scenario with a built-in brake law through `crate::sim` without a bus. It must not drive a
 //! bus, apply faults or keep time: the bus and virtual-time runners do, and fill in a
 //! [`TestRecord`].
@@ -13,7 +12,6 @@ pub mod assertion;
 pub mod console;
 pub mod evaluate;
 pub mod fault;
-pub mod from_hil;
 pub mod json;
 pub mod junit;
 pub mod measure;
