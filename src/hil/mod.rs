@@ -9,9 +9,13 @@
 pub mod bench;
 pub mod candump;
 pub mod core;
+pub mod faults;
 pub mod ids;
 pub mod inputs;
 pub mod lockstep;
+pub mod node;
 pub mod outputs;
 pub mod schedule;
+pub mod telemetry;
 pub mod timeouts;
+pub mod virtual_test;
