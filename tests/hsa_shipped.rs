@@ -1,6 +1,7 @@
 //! The shipped test scenarios of `scenarios/hsa/`: every file parses; the built-in-law ones
 //! give their documented verdicts through the offline path; the fault-dependent ones are
-//! refused offline with a message naming what they need.
+//! refused offline with a message naming what they need, and give their documented verdicts
+//! in virtual time (`hil::virtual_test`, faults applied in the plant's bus layer).
 
 use std::path::{Path, PathBuf};
 
@@ -130,4 +131,50 @@ fn run_offline_exit_codes_and_reports() {
     mixed.push(scenario("dead-brake-ecu.toml"));
     assert_eq!(run_offline(&mixed, Some(&junit2), None, None), 2);
     assert!(!junit2.exists());
+}
+
+fn run_virtual(name: &str) -> ScenarioResult {
+    let s = load_test_scenario(&scenario(name)).expect("shipped scenario loads");
+    let record =
+        hillsim::hil::virtual_test::record_virtual(&s, |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let r = evaluate(&s, &record, 0.0);
+    eprint!("{}", hillsim::hsa::console::scenario_text(&r));
+    r
+}
+
+#[test]
+fn fault_scenarios_give_their_verdicts_in_virtual_time() {
+    let r = run_virtual("dead-brake-ecu.toml");
+    assert!(r.passed, "{r:#?}");
+    let t = verdict(&r, "expect_input_timeout").measured.unwrap();
+    assert!((2.0..2.1).contains(&t), "brake timeout raised at {t} s");
+    assert!(r.faults_fired[0].count > 0 && r.faults_fired[0].first_s >= Some(2.0));
+
+    let r = run_virtual("engine-torque-drop-20pct.toml");
+    assert!(r.passed, "{r:#?}");
+    let dropped = r.faults_fired[0].count as f64;
+    // 14 s of EngineTorque every 10 ms: 1,400 frames, a fifth of them dropped.
+    assert!(
+        (200.0..360.0).contains(&dropped),
+        "{dropped} frames dropped"
+    );
+
+    let r = run_virtual("frozen-brake-pressure.toml");
+    assert!(r.passed, "{r:#?}");
+    let caught = verdict(&r, "stuck_brake_caught");
+    assert!(
+        caught.expect_failure && caught.measured.is_none(),
+        "{caught:?}"
+    );
+
+    // The built-in-law scenarios give the offline verdicts over the virtual bus too.
+    for name in [
+        "paper-slow-ramp.toml",
+        "paper-step-4500.toml",
+        "safe-step-4500.toml",
+    ] {
+        let r = run_virtual(name);
+        assert!(r.passed, "{name}: {r:#?}");
+        assert_eq!(r.runner, "virtual");
+    }
 }
