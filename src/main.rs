@@ -23,6 +23,8 @@ enum Command {
     Run(hillsim::cli::run::RunArgs),
     /// The reference brake ECU (a law of SPEC 10a) as a separate node on a CAN interface.
     Ecu(hillsim::cli::ecu::EcuArgs),
+    /// Scripted hill-start tests with pass/fail verdicts, JUnit and JSON reports.
+    Test(hillsim::cli::test::TestArgs),
     /// DBC files: check, decode and encode frames.
     Dbc(hillsim::cli::dbc::DbcArgs),
 }
@@ -39,5 +41,6 @@ fn main() -> ExitCode {
         Command::Demo(args) => hillsim::cli::demo::run(&args),
         Command::Run(args) => hillsim::cli::run::run(&args),
         Command::Ecu(args) => hillsim::cli::ecu::run(&args),
+        Command::Test(args) => hillsim::cli::test::run(&args),
     }
 }

@@ -9,3 +9,4 @@ pub mod ecu;
 pub mod run;
 pub mod sim;
 pub mod stop;
+pub mod test;
