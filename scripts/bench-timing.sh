@@ -69,7 +69,11 @@ cyclic_row() {
         }' "$file"
 }
 
+# Total and steal jiffies of all CPUs (steal: time the hypervisor ran something else).
+cpu_jiffies() { awk '/^cpu / { t = 0; for (i = 2; i <= NF; i++) t += $i; print t, $9 }' /proc/stat; }
+
 hist_us=20000
+read -r jif_before steal_before < <(cpu_jiffies)
 load_before=$(uptime)
 echo "== load before: $load_before"
 
@@ -97,9 +101,12 @@ echo "== 5/5 plain tokio::time::interval(1 ms), ${secs}s"
 grep '^ROW' "$out/tokio.txt" >>"$out/rows.txt"
 
 load_after=$(uptime)
+read -r jif_after steal_after < <(cpu_jiffies)
+steal_pct=$(awk -v a="$steal_after" -v b="$steal_before" -v ja="$jif_after" -v jb="$jif_before" \
+    'BEGIN { d = ja - jb; printf "%.1f", (d > 0 ? 100 * (a - b) / d : 0) }')
 echo
 echo "== results: 1 kHz, ${secs} s per run, $(nproc) cores, kernel $(uname -r)"
-echo "   load before: ${load_before#*load average: }   after: ${load_after#*load average: }"
+echo "   load before: ${load_before#*load average: }   after: ${load_after#*load average: }   steal: ${steal_pct} % of CPU time"
 echo "   goal: lateness p99 <= 20 us, p99.9 <= 100 us; period error p99 <= 50 us; input on the next tick"
 printf '%-28s %-32s %8s %10s %10s %10s %10s\n' run metric count "p50 us" "p99 us" "p99.9 us" "max us"
 while IFS='|' read -r _ run metric count p50 p99 p999 max; do

@@ -61,7 +61,12 @@ fn refusal_is_reported_as_not_permitted() {
         .unwrap();
         return;
     }
-    let exe = std::env::current_exe().unwrap();
+    // A copy of this test binary that the unprivileged user can execute wherever the build
+    // directory is (CI clones into folders only root may enter).
+    let exe =
+        std::env::temp_dir().join(format!("hillsim-rt-priority-child-{}", std::process::id()));
+    std::fs::copy(std::env::current_exe().unwrap(), &exe).expect("copy the test binary");
+    std::fs::set_permissions(&exe, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
     let out = Command::new(&exe)
         .args([
             "--exact",
@@ -69,10 +74,12 @@ fn refusal_is_reported_as_not_permitted() {
             "--nocapture",
         ])
         .env(CHILD_ENV, "1")
+        .current_dir("/")
         .uid(65534)
         .gid(65534)
-        .output()
-        .expect("run the test binary as nobody");
+        .output();
+    let _ = std::fs::remove_file(&exe);
+    let out = out.expect("run the test binary as nobody");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
