@@ -152,3 +152,34 @@ fn precise_timer_wakes_at_or_after_the_instant() {
         timer.sleep_until(past).await.unwrap();
     });
 }
+
+#[test]
+fn the_plan_in_virtual_time_fires_on_the_grid_with_zero_error() {
+    use hillsim::rt::{TxPlan, VirtualClock};
+    let clock = VirtualClock::default();
+    let mut plan = TxPlan::new(vec![msg("A", 10, 0), msg("B", 20, 5)], MonoTime(0)).unwrap();
+    let mut sent: Vec<(usize, u64)> = Vec::new();
+    // Lock-step at 1 ms for 100 ms, with a 35 ms stall at 50 ms.
+    let mut t = 0u64;
+    while t <= 100 {
+        plan.fire_due(&clock, |i, ideal| {
+            sent.push((i, ideal.as_nanos() / 1_000_000));
+            true
+        });
+        let step = if t == 50 { 35 } else { 1 };
+        clock.advance(Duration::from_millis(step));
+        t += step;
+    }
+    let a: Vec<u64> = sent.iter().filter(|s| s.0 == 0).map(|s| s.1).collect();
+    let b: Vec<u64> = sent.iter().filter(|s| s.0 == 1).map(|s| s.1).collect();
+    // The stall ends at 85 ms: A resumes with 80 (60, 70 skipped), B with 85 (65 skipped).
+    assert_eq!(a, vec![0, 10, 20, 30, 40, 50, 80, 90, 100]);
+    assert_eq!(b, vec![5, 25, 45, 85]);
+    let r = plan.into_report();
+    assert_eq!((r.messages[0].skipped, r.messages[1].skipped), (2, 1));
+    let pa = r.messages[0].period_error.percentiles();
+    // On the 1 ms grid every send is exact except A's first after the stall: period 80 sent
+    // at 85 ms (B's 85 is on time).
+    assert_eq!(pa.p50_ns, 0);
+    assert_eq!(pa.max_ns, 5_000_000);
+}

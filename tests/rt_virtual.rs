@@ -111,6 +111,11 @@ fn a_long_stall_skips_all_but_max_catch_up_ticks_and_reports_the_lag() {
     );
     // The deadline grid is unchanged: the last tick is at start + 100 ms exactly.
     assert_eq!(vl.now(), MonoTime(100 * MS));
+    let text = r.to_string();
+    assert!(
+        text.contains("85 at 1ms: 9 late, 10 caught up, 15 skipped (plant 0.015 s behind"),
+        "{text}"
+    );
     // Plant time lags wall time by the skipped ticks.
     let (steps, _) = vl.physics().output();
     assert_eq!(steps, 85);

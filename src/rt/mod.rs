@@ -80,6 +80,6 @@ pub use priority::{current_policy, request_realtime, RtError};
 pub use realtime::{RealTimeLoop, RunningLoop};
 pub use schedule::{LoopConfig, LoopReport, Snapshot, TickLoop};
 pub use transmit::{
-    PeriodicMessage, PreciseTimer, TxError, TxMessageReport, TxReport, TxScheduler,
+    PeriodicMessage, PreciseTimer, TxError, TxMessageReport, TxPlan, TxReport, TxScheduler,
 };
 pub use virtual_time::VirtualLoop;

@@ -134,6 +134,34 @@ impl LoopReport {
     }
 }
 
+impl std::fmt::Display for LoopReport {
+    /// The telemetry lines of the summary: ticks, late, skipped, lateness percentiles,
+    /// input-apply latency, and the priority outcome.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "ticks {} at {:?}: {} late, {} caught up, {} skipped (plant {:.3} s behind wall time)",
+            self.ticks,
+            self.dt,
+            self.late_ticks,
+            self.overdue_ticks,
+            self.skipped_ticks,
+            self.skipped_ticks as f64 * self.dt.as_secs_f64()
+        )?;
+        writeln!(f, "tick lateness: {}", self.lateness.percentiles())?;
+        writeln!(
+            f,
+            "input arrival -> applying tick: {}",
+            self.apply_latency.percentiles()
+        )?;
+        match &self.rt {
+            None => write!(f, "priority: normal (no --rt-priority)"),
+            Some(Ok(())) => write!(f, "priority: SCHED_FIFO, memory locked"),
+            Some(Err(e)) => write!(f, "priority: {e}"),
+        }
+    }
+}
+
 /// One tick loop: a physics, its two mailboxes and its clock.
 pub struct TickLoop<C: Clock, P: Physics> {
     cfg: LoopConfig,

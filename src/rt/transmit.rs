@@ -1,7 +1,7 @@
 //! Periodic transmission on the tokio side: every message on its own absolute schedule
 //! (`ideal_k = start + offset + k * period`), with the period error of every transmission.
 //!
-//! Owns [`PreciseTimer`], [`TxScheduler`], [`PeriodicMessage`] and [`TxReport`]. It must not
+//! Owns [`PreciseTimer`], [`TxPlan`], [`TxScheduler`], [`PeriodicMessage`] and [`TxReport`]. It must not
 //! build or send frames itself: it calls the closure it is given (the codec and the bus plug in
 //! there), and it must not touch the physics thread.
 //!
@@ -27,7 +27,7 @@ use std::os::fd::{AsFd, AsRawFd, RawFd};
 use tokio::io::unix::AsyncFd;
 use tokio::io::Interest;
 
-use super::clock::{duration_ns, MonoTime};
+use super::clock::{duration_ns, Clock, MonoTime, MonotonicClock};
 use super::histogram::LatencyHistogram;
 
 /// A one-shot absolute timer on `CLOCK_MONOTONIC` for tokio, with nanosecond resolution.
@@ -133,8 +133,12 @@ pub enum TxError {
     },
 }
 
-/// Sends each of its messages on its own absolute schedule from one tokio task.
-pub struct TxScheduler {
+/// The schedule itself, without a clock of its own: which message is due when, the skipping
+/// of missed periods and the accounting. [`TxScheduler`] drives it on `CLOCK_MONOTONIC` from
+/// tokio; a lock-step (`--fast`) runner drives it from virtual time with [`TxPlan::fire_due`]
+/// after each tick.
+pub struct TxPlan {
+    start: MonoTime,
     slots: Vec<Slot>,
 }
 
@@ -153,9 +157,10 @@ impl Slot {
     }
 }
 
-impl TxScheduler {
-    /// A scheduler for `messages`; refuses a zero cycle time, naming the message.
-    pub fn new(messages: Vec<PeriodicMessage>) -> Result<Self, TxError> {
+impl TxPlan {
+    /// Message `i`'s `k`-th transmission is due at `start + offset_i + k * period_i`. Refuses
+    /// a zero cycle time, naming the message.
+    pub fn new(messages: Vec<PeriodicMessage>, start: MonoTime) -> Result<Self, TxError> {
         let slots = messages
             .into_iter()
             .map(|m| {
@@ -177,66 +182,92 @@ impl TxScheduler {
                 })
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(TxScheduler { slots })
+        Ok(TxPlan { start, slots })
+    }
+
+    /// The earliest instant at which a message is due; `None` without messages.
+    pub fn next_due(&self) -> Option<MonoTime> {
+        self.slots.iter().map(|s| s.ideal(self.start, s.next)).min()
+    }
+
+    /// Sends every message due at `clock.now()`: `send(i, ideal)` returns whether the frame
+    /// went out. A message more than a period late skips the missed periods (counted) and is
+    /// sent once, for the latest. The period error is `clock.now()` at the call minus `ideal`.
+    pub fn fire_due<C: Clock>(&mut self, clock: &C, mut send: impl FnMut(usize, MonoTime) -> bool) {
+        for (i, slot) in self.slots.iter_mut().enumerate() {
+            let now = clock.now();
+            if now < slot.ideal(self.start, slot.next) {
+                continue;
+            }
+            let latest = now.saturating_since(slot.ideal(self.start, 0)) / slot.period_ns;
+            if latest > slot.next {
+                slot.report.skipped += latest - slot.next;
+                slot.next = latest;
+            }
+            let ideal = slot.ideal(self.start, slot.next);
+            slot.report
+                .period_error
+                .record_signed(clock.now().signed_since(ideal));
+            if send(i, ideal) {
+                slot.report.sent += 1;
+            } else {
+                slot.report.failed += 1;
+            }
+            slot.next += 1;
+        }
+    }
+
+    /// The account so far.
+    pub fn report(&self) -> TxReport {
+        TxReport {
+            messages: self.slots.iter().map(|s| s.report.clone()).collect(),
+        }
+    }
+
+    /// Ends the plan and hands back its account.
+    pub fn into_report(self) -> TxReport {
+        TxReport {
+            messages: self.slots.into_iter().map(|s| s.report).collect(),
+        }
+    }
+}
+
+/// Sends each of its messages on its own absolute schedule from one tokio task.
+pub struct TxScheduler {
+    messages: Vec<PeriodicMessage>,
+}
+
+impl TxScheduler {
+    /// A scheduler for `messages`; refuses a zero cycle time, naming the message.
+    pub fn new(messages: Vec<PeriodicMessage>) -> Result<Self, TxError> {
+        TxPlan::new(messages.clone(), MonoTime(0))?;
+        Ok(TxScheduler { messages })
     }
 
     /// Runs until `stop` completes: message `i`'s `k`-th transmission is due at
     /// `start + offset_i + k * period_i`, and `send(i, ideal)` is called then; it returns
     /// whether the frame went out. Must run inside a tokio runtime with I/O and time enabled.
-    pub async fn run<F, S>(mut self, start: MonoTime, stop: S, mut send: F) -> io::Result<TxReport>
+    pub async fn run<F, S>(self, start: MonoTime, stop: S, mut send: F) -> io::Result<TxReport>
     where
         F: FnMut(usize, MonoTime) -> bool,
         S: Future<Output = ()>,
     {
+        let mut plan = TxPlan::new(self.messages, start).expect("validated in new");
         let mut timer = PreciseTimer::new()?;
         tokio::pin!(stop);
-        if self.slots.is_empty() {
+        let Some(mut due) = plan.next_due() else {
             stop.await;
-            return Ok(self.into_report());
-        }
+            return Ok(plan.into_report());
+        };
         loop {
-            let due = self
-                .slots
-                .iter()
-                .map(|s| s.ideal(start, s.next))
-                .min()
-                .expect("at least one message");
             tokio::select! {
                 biased;
                 _ = &mut stop => break,
                 r = timer.sleep_until(due) => r?,
             }
-            for (i, slot) in self.slots.iter_mut().enumerate() {
-                let now = MonoTime::now();
-                let first = slot.ideal(start, 0);
-                if now < slot.ideal(start, slot.next) {
-                    continue;
-                }
-                // The latest period that is due now; earlier unsent ones are skipped.
-                let latest = now.saturating_since(first) / slot.period_ns;
-                if latest > slot.next {
-                    slot.report.skipped += latest - slot.next;
-                    slot.next = latest;
-                }
-                let ideal = slot.ideal(start, slot.next);
-                let called = MonoTime::now();
-                slot.report
-                    .period_error
-                    .record_signed(called.signed_since(ideal));
-                if send(i, ideal) {
-                    slot.report.sent += 1;
-                } else {
-                    slot.report.failed += 1;
-                }
-                slot.next += 1;
-            }
+            plan.fire_due(&MonotonicClock, &mut send);
+            due = plan.next_due().expect("messages do not go away");
         }
-        Ok(self.into_report())
-    }
-
-    fn into_report(self) -> TxReport {
-        TxReport {
-            messages: self.slots.into_iter().map(|s| s.report).collect(),
-        }
+        Ok(plan.into_report())
     }
 }
