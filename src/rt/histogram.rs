@@ -112,7 +112,7 @@ impl LatencyHistogram {
     }
 }
 
-/// Percentiles of a [`LatencyHistogram`] [ns].
+/// Percentiles of a [`LatencyHistogram`], in nanoseconds.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Percentiles {
     /// Number of values.

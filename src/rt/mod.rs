@@ -14,7 +14,9 @@
 //! until `spin` (default 100 us) before the deadline, then spins to it. At the deadline it
 //! reads the input mailbox, steps the plant by `dt` and publishes the outputs. Every tick's
 //! lateness (wake time minus deadline) goes into a fixed-bucket histogram; a tick later than
-//! the threshold (default `dt`) is a *late tick* and is counted.
+//! the threshold (default `dt`) is a *late tick* and is counted. Ticks the loop woke for are
+//! also kept apart from overdue ones run to catch up ([`LoopReport::wake_lateness`]): that is
+//! the figure comparable to cyclictest's, which skips missed cycles instead.
 //!
 //! # Catch-up policy
 //!
