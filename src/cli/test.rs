@@ -1,31 +1,23 @@
 //! `hillsim test SCENARIO... [-i IFACE | --virtual | --offline] [--junit F] [--json F]
 //! [--out DIR]`: scripted hill-start tests with pass/fail verdicts.
 //!
-//! Owns the batch: every scenario is loaded and checked against the chosen runner before any
-//! runs (a bad one refuses the batch with exit code 2); each is run, judged and reported (a
-//! line per assertion with the measured value beside its limit, a plot with the limits drawn
-//! in and a trace per scenario under `--out`); JUnit and JSON reports at the end. Exit 0 when
-//! all pass, 1 when any fails. It must not run or judge anything itself: the runners are
-//! `hsa::offline`, `hil::virtual_test` and `hil::bus_test`, the verdicts `hsa::evaluate`.
+//! Owns the choice of runner (virtual time by default) and what each runner refuses before
+//! anything runs. It must not run or judge anything itself: the batch is `hsa::batch`, the
+//! runners `hsa::offline`, `hil::virtual_test` and `hil::bus_test`, the verdicts
+//! `hsa::evaluate`.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
 
 use clap::Args;
 
 use crate::config::Drive;
 use crate::hil::bus_test::record_bus;
 use crate::hil::virtual_test::record_virtual;
-use crate::hsa::console;
-use crate::hsa::evaluate::{evaluate, ScenarioResult};
-use crate::hsa::json::write_json;
-use crate::hsa::junit::write_junit;
-use crate::hsa::offline::{folder_name, offline_scenario, record_offline};
-use crate::hsa::plot::write_plot;
+use crate::hsa::batch::{run_batch, TestRunner};
+use crate::hsa::offline::OfflineRunner;
 use crate::hsa::record::TestRecord;
-use crate::hsa::scenario::{load_test_scenario, Ecu, TestScenario};
-use crate::report::trace::TraceWriter;
+use crate::hsa::scenario::{Ecu, TestScenario};
 use crate::sim::Sample;
 
 /// Arguments of `hillsim test`.
@@ -54,151 +46,82 @@ pub struct TestArgs {
     pub out: Option<PathBuf>,
 }
 
-#[derive(Debug, Clone)]
-enum Runner {
-    Offline,
-    Virtual,
-    Bus(String),
+fn fuel_refusal(ts: &TestScenario) -> Option<String> {
+    matches!(ts.drive, Drive::Fuel { .. }).then(|| {
+        format!(
+            "{}: [fuel] drives the offline engine model, which has no CAN side; run it with \
+             --offline or give a [torque] table",
+            ts.path.display()
+        )
+    })
 }
 
-impl Runner {
-    /// Why `ts` cannot run here, if it cannot.
+/// Virtual time on the in-process bus.
+struct VirtualRunner;
+
+impl TestRunner for VirtualRunner {
     fn refuses(&self, ts: &TestScenario) -> Option<String> {
-        let place = ts.path.display();
-        match self {
-            Runner::Offline => offline_scenario(ts).err().map(|e| e.to_string()),
-            Runner::Virtual | Runner::Bus(_) if matches!(ts.drive, Drive::Fuel { .. }) => Some(format!(
-                "{place}: [fuel] drives the offline engine model, which has no CAN side; run it with --offline or give a [torque] table"
-            )),
-            Runner::Virtual if !matches!(ts.ecu, Ecu::Builtin { .. }) => Some(format!(
-                "{place}: [ecu] kind = \"{}\" is an ECU outside hillsim: run it with -i IFACE",
-                ts.ecu.kind_name()
-            )),
-            _ => None,
-        }
+        fuel_refusal(ts).or_else(|| {
+            (!matches!(ts.ecu, Ecu::Builtin { .. })).then(|| {
+                format!(
+                    "{}: [ecu] kind = \"{}\" is an ECU outside hillsim: run it with -i IFACE",
+                    ts.path.display(),
+                    ts.ecu.kind_name()
+                )
+            })
+        })
     }
 
-    fn record(&self, ts: &TestScenario, row: impl FnMut(&Sample)) -> Result<TestRecord, String> {
-        match self {
-            Runner::Offline => record_offline(ts, row).map_err(|e| e.to_string()),
-            Runner::Virtual => record_virtual(ts, row),
-            Runner::Bus(iface) => record_bus(ts, iface, row),
-        }
+    fn record(
+        &self,
+        ts: &TestScenario,
+        row: &mut dyn FnMut(&Sample),
+    ) -> Result<TestRecord, String> {
+        record_virtual(ts, row)
+    }
+}
+
+/// Real time on a CAN interface.
+struct BusRunner(String);
+
+impl TestRunner for BusRunner {
+    fn refuses(&self, ts: &TestScenario) -> Option<String> {
+        fuel_refusal(ts)
+    }
+
+    fn record(
+        &self,
+        ts: &TestScenario,
+        row: &mut dyn FnMut(&Sample),
+    ) -> Result<TestRecord, String> {
+        record_bus(ts, &self.0, row)
     }
 }
 
 /// Runs the command.
 pub fn run(args: &TestArgs) -> ExitCode {
-    let runner = match (&args.interface, args.offline) {
-        (Some(i), _) => Runner::Bus(i.clone()),
-        (None, true) => Runner::Offline,
-        (None, false) => Runner::Virtual,
-    };
-    if let Runner::Bus(iface) = &runner {
-        if !crate::bus::socketcan_available() {
-            eprintln!("error: cannot use {iface}: this kernel has no SocketCAN (errno 97); run with --virtual, or in the VM of scripts/vcan-vm.sh");
-            return ExitCode::from(2);
-        }
-    }
-    let mut scenarios: Vec<TestScenario> = Vec::new();
-    let mut refused = false;
-    for p in &args.scenarios {
-        match load_test_scenario(p) {
-            Ok(ts) => match runner.refuses(&ts) {
-                Some(why) => {
-                    eprintln!("error: {why}");
-                    refused = true;
-                }
-                None => {
-                    if let Some(other) = scenarios.iter().find(|o| o.name == ts.name) {
-                        eprintln!(
-                            "error: {} and {} are both named `{}`: their reports would mix; give one another `name`",
-                            other.path.display(),
-                            ts.path.display(),
-                            ts.name
-                        );
-                        refused = true;
-                    }
-                    scenarios.push(ts);
-                }
-            },
-            Err(e) => {
-                eprintln!("error: {e}");
-                refused = true;
-            }
-        }
-    }
-    if refused {
-        eprintln!("error: no scenario was run (see above)");
-        return ExitCode::from(2);
-    }
-    let mut results: Vec<ScenarioResult> = Vec::new();
-    let mut write_failed = false;
-    for ts in &scenarios {
-        let dir = args.out.as_ref().map(|d| d.join(folder_name(&ts.name)));
-        match run_one(&runner, ts, dir.as_deref()) {
-            Ok((r, ok)) => {
-                write_failed |= !ok;
-                print!("{}", console::scenario_text(&r));
-                results.push(r);
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
+    let bus;
+    let runner: &dyn TestRunner = match (&args.interface, args.offline) {
+        (Some(iface), _) => {
+            if !crate::bus::socketcan_available() {
+                eprintln!(
+                    "error: cannot use {iface}: this kernel has no SocketCAN (errno 97); run \
+                     with --virtual, or in the VM of scripts/vcan-vm.sh"
+                );
                 return ExitCode::from(2);
             }
+            bus = BusRunner(iface.clone());
+            &bus
         }
-    }
-    println!("{}", console::tally(&results));
-    if let Some(p) = &args.junit {
-        if let Err(e) = write_junit(p, &results) {
-            eprintln!("error: cannot write {}: {e}", p.display());
-            write_failed = true;
-        }
-    }
-    if let Some(p) = &args.json {
-        if let Err(e) = write_json(p, &results) {
-            eprintln!("error: cannot write {}: {e}", p.display());
-            write_failed = true;
-        }
-    }
-    if write_failed || results.iter().any(|r| !r.passed) {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    }
-}
-
-/// Runs, judges and writes one scenario; the flag is false when a file could not be written.
-fn run_one(runner: &Runner, ts: &TestScenario, dir: Option<&Path>) -> Result<(ScenarioResult, bool), String> {
-    let mut ok = true;
-    let mut trace = match dir {
-        Some(d) => match std::fs::create_dir_all(d).and_then(|_| TraceWriter::create(&d.join("trace.csv"))) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
-                ok = false;
-                None
-            }
-        },
-        None => None,
+        (None, true) => &OfflineRunner,
+        (None, false) => &VirtualRunner,
     };
-    let mut trace_error = None;
-    let started = Instant::now();
-    let record = runner.record(ts, |row| {
-        if let (Some(t), None) = (trace.as_mut(), &trace_error) {
-            trace_error = t.row(row).err();
-        }
-    })?;
-    let result = evaluate(ts, &record, started.elapsed().as_secs_f64());
-    if let Some(d) = dir {
-        if let Some(e) = trace_error.or_else(|| trace.and_then(|t| t.finish().err())) {
-            eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
-            ok = false;
-        }
-        if let Err(e) = write_plot(&d.join("plot.png"), ts, &record) {
-            eprintln!("error: {e}");
-            ok = false;
-        }
-    }
-    Ok((result, ok))
+    let code = run_batch(
+        &args.scenarios,
+        runner,
+        args.junit.as_deref(),
+        args.json.as_deref(),
+        args.out.as_deref(),
+    );
+    ExitCode::from(u8::try_from(code).unwrap_or(1))
 }

@@ -7,7 +7,6 @@
 //! Owns the set-up and tear-down of such a run and the [`TestRecord`] it yields. It must not
 //! judge: `crate::hsa::evaluate` does.
 
-use std::collections::BTreeMap;
 use std::process::{Child, Command, Stdio};
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
@@ -18,7 +17,7 @@ use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
 use crate::config::Drive;
 use crate::ecu::task::run_ecu;
 use crate::ecu::{BrakeEcu, EngineEcu};
-use crate::hsa::record::{Direction, MessageTiming, RecordSample, TestRecord};
+use crate::hsa::record::TestRecord;
 use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
 use crate::plant::Plant;
 use crate::sim::Sample;
@@ -28,6 +27,7 @@ use super::core::OutputSnapshot;
 use super::faults::FaultInjector;
 use super::ids;
 use super::node::{run_node_filtered, NodeConfig};
+use super::test_record::{message_timings, sample_of, Arrivals};
 
 fn open(iface: &str) -> Result<SocketCanBus, String> {
     SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
@@ -51,19 +51,28 @@ fn stop_child(mut child: Child) {
 }
 
 /// Runs `ts` on `iface` in real time; every published snapshot also goes to `row`.
-pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) -> Result<TestRecord, String> {
+pub fn record_bus(
+    ts: &TestScenario,
+    iface: &str,
+    mut row: impl FnMut(&Sample),
+) -> Result<TestRecord, String> {
     let where_ = ts.path.display().to_string();
     let bench = Bench::builtin(ts.vehicle.clone());
     let engine = match &ts.drive {
-        Drive::Torque { kind, table } => EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
-            .map_err(|e| format!("{where_}: {e}"))?,
+        Drive::Torque { kind, table } => {
+            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
+                .map_err(|e| format!("{where_}: {e}"))?
+        }
         Drive::Fuel { .. } => {
-            return Err(format!("{where_}: [fuel] has no CAN side; a bus run needs a [torque] table"))
+            return Err(format!(
+                "{where_}: [fuel] has no CAN side; a bus run needs a [torque] table"
+            ))
         }
     };
     let builtin = match &ts.ecu {
         EcuSpec::Builtin { law, hold_factor } => Some(
-            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor).map_err(|e| format!("{where_}: {e}"))?,
+            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
+                .map_err(|e| format!("{where_}: {e}"))?,
         ),
         _ => None,
     };
@@ -88,7 +97,6 @@ pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) 
         .build()
         .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
-    let sent: Vec<u32> = bench.tx_messages().iter().map(|m| m.bound.message().id.id).collect();
     let result = runtime.block_on(async {
         let plant_bus = open(iface)?;
         let engine_bus = open(iface)?;
@@ -104,7 +112,7 @@ pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) 
         };
         let monitor_stop = stopped(stop_rx.clone());
         let monitor_task = tokio::spawn(async move {
-            let mut arrivals: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+            let mut arrivals = Arrivals::new();
             tokio::pin!(monitor_stop);
             loop {
                 tokio::select! {
@@ -127,9 +135,21 @@ pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) 
             None => None,
         };
         let engine_task = tokio::spawn(run_ecu(engine, engine_bus, stopped(stop_rx.clone())));
-        let cfg = NodeConfig { dt: Duration::from_secs_f64(ts.dt_s), rt_priority: None };
+        let cfg = NodeConfig {
+            dt: Duration::from_secs_f64(ts.dt_s),
+            rt_priority: None,
+        };
         let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
-        let outcome = run_node_filtered(&bench, plant_bus, cfg, None, Some(snap_tx), Arc::clone(&injector), stop).await;
+        let outcome = run_node_filtered(
+            &bench,
+            plant_bus,
+            cfg,
+            None,
+            Some(snap_tx),
+            Arc::clone(&injector),
+            stop,
+        )
+        .await;
         let _ = stop_tx.send(true);
         let _ = engine_task.await;
         if let Some(t) = brake_task {
@@ -146,33 +166,13 @@ pub fn record_bus(ts: &TestScenario, iface: &str, mut row: impl FnMut(&Sample)) 
     let mut samples = Vec::new();
     for s in snap_rx.try_iter() {
         let o = &s.outputs;
-        samples.push(RecordSample {
-            t: o.t,
-            x: o.x,
-            v: o.v,
-            accel: o.accel,
-            m_k: o.m_k,
-            m_fw: o.m_fw,
-            brake_pressure_bar: s.brake_pressure_bar,
-            phase: o.phase,
-            rear_mode: o.rear_mode,
-            stuck: o.stuck,
-            torque_timeout: s.timeouts.torque,
-            brake_timeout: s.timeouts.brake,
+        samples.push(sample_of(&s));
+        row(&Sample {
+            out: *o,
+            pressure_bar: s.brake_pressure_bar,
         });
-        row(&Sample { out: *o, pressure_bar: s.brake_pressure_bar });
     }
-    let messages = bench
-        .db
-        .messages
-        .iter()
-        .filter(|m| !m.id.extended)
-        .map(|m| {
-            let direction = if sent.contains(&m.id.id) { Direction::Tx } else { Direction::Rx };
-            let at = arrivals.get(&m.id.id).map_or(&[][..], |v| v.as_slice());
-            MessageTiming::from_arrivals(m.name.clone(), m.id.id, direction, m.cycle_time_ms.map(|ms| ms as f64 * 1e-3), at)
-        })
-        .collect();
+    let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: format!("bus {iface}"),
         samples,

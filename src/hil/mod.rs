@@ -18,5 +18,6 @@ pub mod node;
 pub mod outputs;
 pub mod schedule;
 pub mod telemetry;
+pub mod test_record;
 pub mod timeouts;
 pub mod virtual_test;

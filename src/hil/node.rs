@@ -87,7 +87,16 @@ pub async fn run_node<T: Transport>(
     snapshots: Option<mpsc::Sender<OutputSnapshot>>,
     stop: impl Future<Output = ()>,
 ) -> Result<NodeOutcome, String> {
-    run_node_filtered(bench, transport, cfg, log, snapshots, Arc::new(Mutex::new(NoFaults)), stop).await
+    run_node_filtered(
+        bench,
+        transport,
+        cfg,
+        log,
+        snapshots,
+        Arc::new(Mutex::new(NoFaults)),
+        stop,
+    )
+    .await
 }
 
 /// [`run_node`] with the plant's received and sent frames passed through `filter` (fault

@@ -7,11 +7,9 @@
 //! samples every tick, arrival times of every message on the bus, the faults that fired. It
 //! must not judge: `crate::hsa::evaluate` does.
 
-use std::collections::BTreeMap;
-
 use crate::config::Drive;
 use crate::ecu::{BrakeEcu, Ecu, EngineEcu};
-use crate::hsa::record::{Direction, MessageTiming, RecordSample, TestRecord};
+use crate::hsa::record::TestRecord;
 use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
 use crate::plant::Plant;
 use crate::sim::Sample;
@@ -20,6 +18,7 @@ use super::bench::Bench;
 use super::faults::FaultInjector;
 use super::ids;
 use super::lockstep::{run_lockstep, LockstepConfig};
+use super::test_record::{message_timings, sample_of, Arrivals};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
 pub fn record_virtual(
@@ -62,23 +61,10 @@ pub fn record_virtual(
         duration_s: ts.duration_s,
     };
     let mut samples = Vec::with_capacity((ts.duration_s / ts.dt_s) as usize + 1);
-    let mut arrivals: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+    let mut arrivals = Arrivals::new();
     run_lockstep(&bench, &mut ecus, cfg, &mut injector, None, |v| {
         let o = &v.snapshot.outputs;
-        samples.push(RecordSample {
-            t: o.t,
-            x: o.x,
-            v: o.v,
-            accel: o.accel,
-            m_k: o.m_k,
-            m_fw: o.m_fw,
-            brake_pressure_bar: v.snapshot.brake_pressure_bar,
-            phase: o.phase,
-            rear_mode: o.rear_mode,
-            stuck: o.stuck,
-            torque_timeout: v.snapshot.timeouts.torque,
-            brake_timeout: v.snapshot.timeouts.brake,
-        });
+        samples.push(sample_of(v.snapshot));
         row(&Sample {
             out: *o,
             pressure_bar: v.snapshot.brake_pressure_bar,
@@ -91,32 +77,7 @@ pub fn record_virtual(
         }
     })
     .map_err(|e| format!("{where_}: {e}"))?;
-    let sent: Vec<u32> = bench
-        .tx_messages()
-        .iter()
-        .map(|m| m.bound.message().id.id)
-        .collect();
-    let messages = bench
-        .db
-        .messages
-        .iter()
-        .filter(|m| !m.id.extended)
-        .map(|m| {
-            let direction = if sent.contains(&m.id.id) {
-                Direction::Tx
-            } else {
-                Direction::Rx
-            };
-            let at = arrivals.get(&m.id.id).map_or(&[][..], |v| v.as_slice());
-            MessageTiming::from_arrivals(
-                m.name.clone(),
-                m.id.id,
-                direction,
-                m.cycle_time_ms.map(|ms| ms as f64 * 1e-3),
-                at,
-            )
-        })
-        .collect();
+    let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: "virtual".to_string(),
         samples,

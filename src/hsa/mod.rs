@@ -9,6 +9,7 @@
 //! [`TestRecord`].
 
 pub mod assertion;
+pub mod batch;
 pub mod console;
 pub mod evaluate;
 pub mod fault;

@@ -2,24 +2,18 @@
 //! simulator (`crate::sim::run_scenario`), no bus, and the whole `hillsim test` flow over it.
 //!
 //! Owns the translation of a [`TestScenario`] into an offline `config::Scenario` (every plant
-//! step recorded), the [`TestRecord`] built from its rows, and [`run_offline`], which loads,
-//! runs, judges and reports a list of scenarios. It refuses, before running anything, a
+//! step recorded), the [`TestRecord`] built from its rows, and the [`OfflineRunner`] of the
+//! batch in `super::batch` ([`run_offline`]). It refuses, before running anything, a
 //! scenario that needs a bus (faults, an ECU on the bus or spawned, bus-timing assertions)
 //! rather than pretend to run it. It must not implement a brake law or the plant.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-use super::console;
-use super::evaluate::{evaluate, ScenarioResult};
-use super::json::write_json;
-use super::junit::write_junit;
-use super::plot::write_plot;
+use super::batch::{run_batch, TestRunner};
 use super::record::{RecordSample, TestRecord};
-use super::scenario::{load_test_scenario, Ecu, TestScenario};
+use super::scenario::{Ecu, TestScenario};
 use crate::config::{BrakeInput, Scenario, CONFIG_EXIT_CODE};
 use crate::plant::{ParamError, Plant};
-use crate::report::trace::TraceWriter;
 use crate::sim::{run_scenario, Sample};
 
 /// Exit code: every assertion of every scenario passed.
@@ -108,86 +102,30 @@ pub fn record_offline(
     })
 }
 
-/// Loads every scenario, refusing the batch (exit 2) when any is bad or needs a bus, or two
-/// share a name, then runs each offline, prints its verdicts, writes
-/// `out_dir/<folder_name(name)>/plot.png` and `trace.csv` when
-/// `out_dir` is given, and the JUnit and JSON reports when asked. Returns 0 when all pass, 1
-/// when any assertion fails (or a report cannot be written), 2 on a refused scenario.
+/// The `hillsim test --offline` batch: [`super::batch::run_batch`] with the offline runner.
 pub fn run_offline(
     scenario_paths: &[PathBuf],
     junit: Option<&Path>,
     json: Option<&Path>,
     out_dir: Option<&Path>,
 ) -> i32 {
-    let mut scenarios = Vec::new();
-    let mut refused = false;
-    for p in scenario_paths {
-        match load_test_scenario(p) {
-            Ok(s) => match offline_scenario(&s) {
-                Ok(_) => scenarios.push(s),
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    refused = true;
-                }
-            },
-            Err(e) => {
-                eprintln!("error: {e}");
-                refused = true;
-            }
-        }
+    run_batch(scenario_paths, &OfflineRunner, junit, json, out_dir)
+}
+
+/// The offline runner: built-in laws, no bus.
+pub struct OfflineRunner;
+
+impl TestRunner for OfflineRunner {
+    fn refuses(&self, ts: &TestScenario) -> Option<String> {
+        offline_scenario(ts).err().map(|e| e.to_string())
     }
-    if scenario_paths.is_empty() {
-        eprintln!("error: no test scenario given");
-        return EXIT_BAD_SCENARIO;
-    }
-    for (i, a) in scenarios.iter().enumerate() {
-        if let Some(b) = scenarios[..i].iter().find(|b| b.name == a.name) {
-            eprintln!(
-                "error: {} and {} are both named `{}`: their reports would mix; give one \
-                 another `name`",
-                b.path.display(),
-                a.path.display(),
-                a.name
-            );
-            refused = true;
-        }
-    }
-    if refused {
-        eprintln!("error: no scenario was run (a scenario was refused; see above)");
-        return EXIT_BAD_SCENARIO;
-    }
-    let mut results: Vec<ScenarioResult> = Vec::new();
-    let mut write_failed = false;
-    for s in &scenarios {
-        match run_one(s, out_dir) {
-            Ok((r, ok)) => {
-                write_failed |= !ok;
-                print!("{}", console::scenario_text(&r));
-                results.push(r);
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                return EXIT_BAD_SCENARIO;
-            }
-        }
-    }
-    println!("{}", console::tally(&results));
-    if let Some(path) = junit {
-        if let Err(e) = write_junit(path, &results) {
-            eprintln!("error: cannot write {}: {e}", path.display());
-            write_failed = true;
-        }
-    }
-    if let Some(path) = json {
-        if let Err(e) = write_json(path, &results) {
-            eprintln!("error: cannot write {}: {e}", path.display());
-            write_failed = true;
-        }
-    }
-    if write_failed || results.iter().any(|r| !r.passed) {
-        EXIT_FAIL
-    } else {
-        EXIT_PASS
+
+    fn record(
+        &self,
+        ts: &TestScenario,
+        row: &mut dyn FnMut(&Sample),
+    ) -> Result<TestRecord, String> {
+        record_offline(ts, row).map_err(|e| e.to_string())
     }
 }
 
@@ -209,45 +147,4 @@ pub fn folder_name(name: &str) -> String {
     } else {
         clean
     }
-}
-
-/// Runs one scenario; the flag is false when an output file could not be written (the
-/// verdicts stand regardless).
-fn run_one(
-    s: &TestScenario,
-    out_dir: Option<&Path>,
-) -> Result<(ScenarioResult, bool), OfflineError> {
-    let dir = out_dir.map(|d| d.join(folder_name(&s.name)));
-    let mut ok = true;
-    let mut trace = None;
-    if let Some(d) = &dir {
-        match std::fs::create_dir_all(d).and_then(|_| TraceWriter::create(&d.join("trace.csv"))) {
-            Ok(t) => trace = Some(t),
-            Err(e) => {
-                eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
-                ok = false;
-            }
-        }
-    }
-    let mut trace_error = None;
-    let started = Instant::now();
-    let record = record_offline(s, |row| {
-        if let (Some(t), None) = (trace.as_mut(), &trace_error) {
-            trace_error = t.row(row).err();
-        }
-    })?;
-    let result = evaluate(s, &record, started.elapsed().as_secs_f64());
-    if let (Some(d), Some(t)) = (&dir, trace) {
-        if let Some(e) = trace_error.or_else(|| t.finish().err()) {
-            eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
-            ok = false;
-        }
-    }
-    if let Some(d) = &dir {
-        if let Err(e) = write_plot(&d.join("plot.png"), s, &record) {
-            eprintln!("error: {e}");
-            ok = false;
-        }
-    }
-    Ok((result, ok))
 }

@@ -1,0 +1,55 @@
+//! The parts of a test record that every bus runner (virtual time, a real interface) builds
+//! the same way: a sample from a published snapshot, and message timings from the arrival
+//! times seen on the bus.
+//!
+//! Owns those two conversions. It must not run anything.
+
+use std::collections::BTreeMap;
+
+use crate::hsa::record::{Direction, MessageTiming, RecordSample};
+
+use super::bench::Bench;
+use super::core::OutputSnapshot;
+
+/// The record's sample of a published snapshot.
+pub fn sample_of(s: &OutputSnapshot) -> RecordSample {
+    RecordSample::from_outputs(
+        &s.outputs,
+        s.brake_pressure_bar,
+        s.timeouts.torque,
+        s.timeouts.brake,
+    )
+}
+
+/// Arrival times [s] per standard identifier, as a bus monitor collects them.
+pub type Arrivals = BTreeMap<u32, Vec<f64>>;
+
+/// Timings of every standard-ID message of the bench's DBC: `tx` for those the plant sends.
+pub fn message_timings(bench: &Bench, arrivals: &Arrivals) -> Vec<MessageTiming> {
+    let sent: Vec<u32> = bench
+        .tx_messages()
+        .iter()
+        .map(|m| m.bound.message().id.id)
+        .collect();
+    bench
+        .db
+        .messages
+        .iter()
+        .filter(|m| !m.id.extended)
+        .map(|m| {
+            let direction = if sent.contains(&m.id.id) {
+                Direction::Tx
+            } else {
+                Direction::Rx
+            };
+            let at = arrivals.get(&m.id.id).map_or(&[][..], |v| v.as_slice());
+            MessageTiming::from_arrivals(
+                m.name.clone(),
+                m.id.id,
+                direction,
+                m.cycle_time_ms.map(|ms| ms as f64 * 1e-3),
+                at,
+            )
+        })
+        .collect()
+}
