@@ -229,15 +229,38 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
             Err(_) => false,
         }
     };
+    // The transmit schedule runs on a thread of its own (with its own small runtime), one
+    // priority below the physics thread when `--rt-priority` is given: a flood of received
+    // frames keeps the receive task busy, and must not delay the plant's own messages.
     let tx_stop = stopped(stop_rx.clone());
-    let tx_task = tokio::spawn(scheduler.run(MonoTime::now(), tx_stop, send));
+    let tx_priority = cfg.rt_priority.map(|p| (p - 1).max(1));
+    let (tx_done, tx_task) = tokio::sync::oneshot::channel();
+    let tx_thread = std::thread::Builder::new()
+        .name("hillsim-tx".into())
+        .spawn(move || {
+            if let Some(p) = tx_priority {
+                if let Err(e) = crate::rt::request_realtime(p) {
+                    tracing::warn!("transmit thread stays at normal priority: {e}");
+                }
+            }
+            let report = match tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            {
+                Ok(rt) => rt.block_on(scheduler.run(MonoTime::now(), tx_stop, send)),
+                Err(e) => Err(e),
+            };
+            let _ = tx_done.send(report);
+        })
+        .map_err(|e| format!("cannot start the transmit thread: {e}"))?;
 
     stop.await;
     let _ = stop_tx.send(true);
     let tx_report = tx_task
         .await
-        .map_err(|e| e.to_string())?
+        .map_err(|_| "the transmit thread ended without a report".to_string())?
         .map_err(|e| e.to_string())?;
+    let _ = tx_thread.join();
     let (rx_counts, bus) = rx_task.await.map_err(|e| e.to_string())?;
     let loop_report = tokio::task::spawn_blocking(move || running.stop_and_join())
         .await
