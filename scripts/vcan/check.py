@@ -1,0 +1,526 @@
+#!/usr/bin/env python3
+"""Judges one vcan case from what scripts/vcan/guest.sh recorded, and prints PASS or FAIL.
+
+    check.py CASE CASEDIR --repo REPO --hillsim BIN
+
+It runs outside the emulated machine (on the host), reads candump's recordings (candump -L
+lines), the plant's --log, its TELEMETRY line and the guest's timestamps (meta.env), and
+compares them with the DBC (through cantools, the independent reference) and, for the closed
+loop, with `hillsim sim` of the same scenario. Every figure it prints is measured from those
+files. Exit status: 0 PASS, 1 FAIL. The last line of its output is `PASS CASE` or `FAIL CASE`.
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+
+import cantools
+
+LINE_RE = re.compile(
+    r"^\((\d+\.\d{6})\) (\S+) ([0-9A-F]{3}|[0-9A-F]{8})(#[0-9A-F]*|##[0-9A-F][0-9A-F]*|#R\d*)$"
+)
+PLANT_IDS = ("200", "201", "202", "203")
+
+
+class Case:
+    def __init__(self, name):
+        self.name = name
+        self.failures = []
+
+    def ok(self, cond, what):
+        print(f"  {'ok  ' if cond else 'FAIL'} {self.name}: {what}")
+        if not cond:
+            self.failures.append(what)
+        return cond
+
+    def info(self, what):
+        print(f"  info {self.name}: {what}")
+
+
+def read_meta(d):
+    meta = {}
+    path = os.path.join(d, "meta.env")
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                if "=" in line:
+                    k, v = line.rstrip("\n").split("=", 1)
+                    meta[k] = v
+    return meta
+
+
+def parse_candump(path):
+    """candump -L lines -> ([(t, id, data bytes)], drops reported by candump -d, bad lines)."""
+    frames, drops, bad = [], 0, []
+    if not os.path.exists(path):
+        return frames, drops, ["missing file"]
+    with open(path, errors="replace") as f:
+        for n, line in enumerate(f, 1):
+            line = line.rstrip("\n")
+            if line.startswith("DROPCOUNT"):
+                m = re.search(r"dropped (\d+)", line)
+                drops += int(m.group(1)) if m else 1
+                continue
+            m = LINE_RE.match(line)
+            if not m:
+                bad.append(f"line {n}: {line!r}")
+                continue
+            payload = m.group(4).lstrip("#")
+            hexdata = payload[1:] if m.group(4).startswith("##") else payload
+            data = b"" if hexdata.startswith("R") else bytes.fromhex(hexdata)
+            frames.append((float(m.group(1)), m.group(3), data))
+    return frames, drops, bad
+
+
+def telemetry(d):
+    path = os.path.join(d, "plant.stdout")
+    if not os.path.exists(path):
+        return None
+    with open(path, errors="replace") as f:
+        for line in f:
+            if line.startswith("TELEMETRY "):
+                try:
+                    return json.loads(line[len("TELEMETRY "):])
+                except json.JSONDecodeError:
+                    return None
+    return None
+
+
+def dig(obj, *keys):
+    for k in keys:
+        if not isinstance(obj, dict) or k not in obj:
+            return None
+        obj = obj[k]
+    return obj
+
+
+def rx_count(tele, name):
+    """Frames of input `name` the plant accepted: an int, or the `accepted` field of a dict."""
+    v = dig(tele, "rx", "by_message", name)
+    return v.get("accepted") if isinstance(v, dict) else v
+
+
+def counter_count(tele, name):
+    """Rolling-counter errors (gaps + repeats) of input `name`: an int, or a dict's sum."""
+    v = dig(tele, "counter_errors", name)
+    if isinstance(v, dict):
+        return sum(x for x in v.values() if isinstance(x, int))
+    return v
+
+
+def pct(values, q):
+    if not values:
+        return float("nan")
+    s = sorted(values)
+    return s[min(len(s) - 1, max(0, int(math.ceil(q * len(s))) - 1))]
+
+
+def period_stats(times):
+    d = [b - a for a, b in zip(times, times[1:])]
+    if not d:
+        return None
+    return {"n": len(times), "mean": sum(d) / len(d), "p50": pct(d, 0.5), "p99": pct(d, 0.99),
+            "max": max(d)}
+
+
+def load_db(repo):
+    return cantools.database.load_file(os.path.join(repo, "dbc", "hillsim.dbc"))
+
+
+def id_key(msg):
+    return f"{msg.frame_id:08X}" if msg.is_extended_frame else f"{msg.frame_id:03X}"
+
+
+def check_cycles(c, db, frames, t_from, t_to, ids=PLANT_IDS, label=""):
+    """Mean period of each plant message within 20 % of its GenMsgCycleTime; p99 reported."""
+    for key in ids:
+        msg = db.get_message_by_frame_id(int(key, 16))
+        cycle = msg.cycle_time / 1000.0
+        ts = [t for t, i, _ in frames if i == key and t_from <= t <= t_to]
+        st = period_stats(ts)
+        if st is None:
+            c.ok(False, f"{label}0x{key} {msg.name}: fewer than 2 frames in {t_to - t_from:.1f} s")
+            continue
+        err = (st["mean"] - cycle) / cycle
+        c.ok(abs(err) <= 0.20,
+             f"{label}0x{key} {msg.name}: {st['n']} frames, mean period {st['mean'] * 1e3:.2f} ms "
+             f"({err * 100:+.1f} % of {cycle * 1e3:.0f} ms; limit 20 %), p50 {st['p50'] * 1e3:.2f} ms, "
+             f"p99 {st['p99'] * 1e3:.2f} ms, max {st['max'] * 1e3:.2f} ms")
+
+
+def check_exit(c, meta, tele, sig="TERM"):
+    c.ok(meta.get("alive_before_stop") == "1", "plant still running when it was signalled")
+    c.ok(meta.get("plant_exit") == "0" and "killed_after_timeout" not in meta,
+         f"plant exited with status {meta.get('plant_exit')} on SIG{sig} (want 0"
+         f"{', had to be killed' if 'killed_after_timeout' in meta else ''})")
+    c.ok(tele is not None, "plant printed a parsable TELEMETRY line")
+
+
+def case_cycle_times(c, d, args, db):
+    meta = read_meta(d)
+    c.ok(meta.get("plant_first_frame_after_s", "none") != "none",
+         f"plant published its first PlantState {meta.get('plant_first_frame_after_s')} s after start")
+    frames, drops, bad = parse_candump(os.path.join(d, "candump.log"))
+    c.ok(not bad, f"every candump line parses ({len(bad)} do not{': ' + bad[0] if bad else ''})")
+    c.ok(drops == 0, f"candump reported {drops} dropped frames")
+    c.ok(len(frames) > 0, f"candump recorded {len(frames)} frames")
+    if frames:
+        t_from, t_to = frames[0][0], frames[-1][0]
+        c.info(f"recorded {t_to - t_from:.2f} s")
+        check_cycles(c, db, frames, t_from, t_to)
+        others = sorted({i for _, i, _ in frames if i not in PLANT_IDS})
+        c.ok(not others, f"no other IDs on the bus ({', '.join(others) or 'none'})")
+    # cantools decodes every frame of the log.
+    with open(os.path.join(d, "candump.log"), "rb") as f:
+        out = subprocess.run([sys.executable, "-m", "cantools", "decode", "--single-line",
+                              os.path.join(args.repo, "dbc", "hillsim.dbc")], stdin=f,
+                             capture_output=True, text=True)
+    names = {m.name for m in db.messages}
+    lines = [ln for ln in out.stdout.splitlines() if ln.strip()]
+    decoded = [ln for ln in lines if re.search(r" :: (\w+)\(", ln)
+               and re.search(r" :: (\w+)\(", ln).group(1) in names]
+    undecoded = [ln for ln in lines if ln not in decoded]
+    with open(os.path.join(d, "cantools-decode.txt"), "w") as f:
+        f.write(out.stdout)
+    c.ok(out.returncode == 0 and len(decoded) == len(frames) and not undecoded,
+         f"cantools decode: {len(decoded)} of {len(frames)} frames decoded (exit "
+         f"{out.returncode}){'; first failure: ' + undecoded[0] if undecoded else ''}")
+    # Decoded content that must hold for any plant: PlantClock's SimTime advances 100 ms per frame.
+    clock = [db.decode_message(0x203, data)["SimTime"] for _, i, data in frames if i == "203"]
+    steps = [b - a for a, b in zip(clock, clock[1:])]
+    if steps:
+        c.ok(all(s > 0 for s in steps),
+             f"PlantClock SimTime increases frame to frame (steps {min(steps)}..{max(steps)} ms, "
+             f"mean {sum(steps) / len(steps):.1f} ms)")
+    check_exit(c, meta, telemetry(d), "INT")
+
+
+def read_sim_trace(path):
+    with open(path) as f:
+        r = csv.DictReader(f)
+        return [(float(row["t_s"]), float(row["x_m"])) for row in r]
+
+
+def tube_deviation(samples, sim, tol_t):
+    """For each bus sample (t, x): distance of x from the range of x_sim over [t-T, t+T]."""
+    out = []
+    j0 = 0
+    for t, x in samples:
+        while j0 < len(sim) and sim[j0][0] < t - tol_t:
+            j0 += 1
+        j = j0
+        lo, hi = math.inf, -math.inf
+        while j < len(sim) and sim[j][0] <= t + tol_t:
+            lo, hi = min(lo, sim[j][1]), max(hi, sim[j][1])
+            j += 1
+        if lo == math.inf:
+            continue
+        out.append((t, 0.0 if lo <= x <= hi else min(abs(x - lo), abs(x - hi))))
+    return out
+
+
+def first_time(samples, pred):
+    for t, x in samples:
+        if pred(x):
+            return t
+    return None
+
+
+def case_closed_loop(c, d, args, db):
+    meta = read_meta(d)
+    tele = telemetry(d)
+    c.ok(meta.get("ecu_exit") == "0", f"the python-can ECU completed (exit {meta.get('ecu_exit')}; "
+         f"see ecu.stderr)")
+    try:
+        with open(os.path.join(d, "ecu_meta.json")) as f:
+            ecu = json.load(f)
+        with open(os.path.join(d, "ecu_x.csv")) as f:
+            bus_x = [(float(r["t_s"]), float(r["x_m"])) for r in csv.DictReader(f)]
+    except (OSError, ValueError, KeyError) as err:
+        c.ok(False, f"ECU records readable ({err})")
+        return
+    cycle = 0.010
+    dur = ecu["duration_s"]
+    expect = dur / cycle
+    n_in = len([s for s in bus_x if 0 <= s[0] <= dur])
+    c.ok(n_in >= 0.8 * expect, f"ECU received {n_in} BodyMotion frames in {dur:.0f} s "
+         f"(>= 80 % of {expect:.0f})")
+    late = ecu["lateness_s"]
+    # The tolerance below assumes the ECU kept its 10 ms cycle: its lateness p99 must stay
+    # within 2 cycles, or the comparison says nothing.
+    c.ok(late["p99"] is not None and late["p99"] <= 2 * cycle,
+         f"ECU loop lateness p50 {late['p50'] * 1e3:.2f} ms, p99 {late['p99'] * 1e3:.2f} ms "
+         f"(limit 20 ms), max {late['max'] * 1e3:.1f} ms over {ecu['cycles']} cycles")
+
+    # The same scenario offline.
+    sim_dir = os.path.join(d, "sim")
+    r = subprocess.run([args.hillsim, "sim", os.path.join(args.repo, "scenarios",
+                                                          "wheel-torque-ramp.toml"),
+                        "--out", sim_dir], capture_output=True, text=True)
+    if not c.ok(r.returncode == 0, f"hillsim sim scenarios/wheel-torque-ramp.toml (exit "
+                f"{r.returncode}) {r.stderr.strip()[:200]}"):
+        return
+    sim = read_sim_trace(os.path.join(sim_dir, "trace.csv"))
+    with open(os.path.join(sim_dir, "summary.json")) as f:
+        summary = json.load(f)
+    e = ecu["vehicle"]["e_m"]
+    c.ok(abs(e - summary["e_m"]) < 1e-9, f"e = {e * 1e3:.4f} mm from truck-9500.toml agrees with "
+         f"hillsim's {summary['e_m'] * 1e3:.4f} mm")
+
+    # Time tolerance, from the loop: the plant sees the ECU's ramp up to one 10 ms cycle late
+    # (sample and hold) plus the bus delay; the ECU sees x up to one publishing cycle (10 ms)
+    # old; its law acts on the next of its cycles (10 ms); the brake frame then reaches the
+    # plant's next 1 ms tick. 3 cycles = 30 ms are structural; 2 more cycles (20 ms) cover
+    # the scheduling jitter of the emulated guest, which the lateness check above bounds.
+    tol_t = 5 * cycle
+    # Amplitude tolerance: two quanta of BodyDisplacement (1e-5 m each): the signal's rounding.
+    tol_x = 2e-5
+    dev = tube_deviation([s for s in bus_x if tol_t <= s[0] <= dur - tol_t], sim, tol_t)
+    worst = max(dev, key=lambda s: s[1]) if dev else (float("nan"), float("nan"))
+    within = sum(1 for _, v in dev if v <= tol_x)
+    c.ok(dev and worst[1] <= tol_x,
+         f"x_bus(t) within {tol_x * 1e3:.2f} mm of x_sim(t') for some |t - t'| <= "
+         f"{tol_t * 1e3:.0f} ms at every one of {len(dev)} samples ({within} within); worst "
+         f"{worst[1] * 1e3:.4f} mm at t = {worst[0]:.3f} s")
+    # Pointwise deviation (no time shift), for the record.
+    pointwise = tube_deviation([s for s in bus_x if 0 <= s[0] <= dur], sim, 0.0051)
+    if pointwise:
+        pw = max(pointwise, key=lambda s: s[1])
+        c.info(f"pointwise |x_bus - x_sim| (nearest 10 ms row): max {pw[1] * 1e3:.3f} mm at "
+               f"t = {pw[0]:.3f} s, p99 {pct([v for _, v in pointwise], 0.99) * 1e3:.3f} mm")
+    # Event times.
+    t_e_bus = first_time(bus_x, lambda x: x >= e)
+    t_e_sim = summary.get("x_reached_e_s")
+    if c.ok(t_e_bus is not None and t_e_sim is not None,
+            f"x = e reached on the bus ({t_e_bus}) and offline ({t_e_sim})"):
+        c.ok(abs(t_e_bus - t_e_sim) <= tol_t,
+             f"x = e reached at {t_e_bus:.3f} s on the bus, {t_e_sim:.3f} s offline "
+             f"(difference {(t_e_bus - t_e_sim) * 1e3:+.1f} ms; limit {tol_t * 1e3:.0f} ms)")
+    rel = ecu.get("released_at_s")
+    if rel is not None and t_e_sim is not None:
+        c.info(f"ECU released the brake at {rel:.3f} s ({(rel - t_e_sim) * 1e3:+.1f} ms after "
+               f"the offline x = e)")
+    t_mo_bus = first_time(bus_x, lambda x: x >= 0.1)
+    t_mo_sim = summary.get("time_to_move_off_s")
+    if c.ok(t_mo_bus is not None and t_mo_sim is not None,
+            f"moved off (x >= 0.1 m) on the bus ({t_mo_bus}) and offline ({t_mo_sim})"):
+        c.ok(abs(t_mo_bus - t_mo_sim) <= tol_t,
+             f"moved off at {t_mo_bus:.3f} s on the bus, {t_mo_sim:.3f} s offline (difference "
+             f"{(t_mo_bus - t_mo_sim) * 1e3:+.1f} ms; limit {tol_t * 1e3:.0f} ms)")
+    # The clock of the plant against the ECU's: SimTime should restart at RESET.
+    try:
+        with open(os.path.join(d, "ecu_clock.csv")) as f:
+            clock = [(float(r["t_s"]), float(r["sim_time_ms"]) / 1000) for r in csv.DictReader(f)]
+        offs = [t - s for t, s in clock if 0.2 <= t <= dur]
+        if offs:
+            c.info(f"receive time minus PlantClock SimTime after RESET: min {min(offs) * 1e3:.1f} ms, "
+                   f"median {pct(offs, 0.5) * 1e3:.1f} ms, max {max(offs) * 1e3:.1f} ms")
+    except (OSError, ValueError, KeyError):
+        pass
+    # Nothing the ECU sent was lost, and its rolling counters were seen as correct.
+    frames, drops, _ = parse_candump(os.path.join(d, "candump.log"))
+    for name in ("EngineTorque", "BrakePressure"):
+        key = id_key(db.get_message_by_name(name))
+        seen = sum(1 for _, i, _ in frames if i == key)
+        got = rx_count(tele, name)
+        c.ok(got == ecu["sent"][name] == seen,
+             f"{name}: ECU sent {ecu['sent'][name]}, candump saw {seen}, plant counted {got}")
+        ce = counter_count(tele, name)
+        c.ok(ce == 0, f"{name}: plant counted {ce} rolling-counter errors (ECU increments: want 0)")
+    c.ok(drops == 0, f"candump reported {drops} dropped frames")
+    check_exit(c, meta, tele)
+
+
+def counter_errors(frames, length=8):
+    """Frames whose 4-bit counter (bits 56..59) is not the previous one + 1 (mod 16)."""
+    errs, prev = 0, None
+    for _, _, data in frames:
+        if len(data) != length:
+            continue
+        cnt = data[7] & 0x0F
+        if prev is not None and cnt != (prev + 1) % 16:
+            errs += 1
+        prev = cnt
+    return errs
+
+
+def case_malformed_flood(c, d, args, db):
+    meta = read_meta(d)
+    tele = telemetry(d)
+    check_exit(c, meta, tele)
+    with open(os.path.join(d, "candump.drops")) as f:
+        drop_lines = [ln for ln in f if ln.strip()]
+    c.ok(not drop_lines, f"the reference candump lost nothing ({len(drop_lines)} DROPCOUNT lines"
+         f"{': ' + drop_lines[-1].strip() if drop_lines else ''})")
+    counts = {}
+    with open(os.path.join(d, "candump-counts.txt")) as f:
+        for line in f:
+            ident, length, n = line.split()
+            counts[(ident, int(length))] = int(n)
+    inputs = {id_key(m): m for m in db.messages if m.senders != ["Plant"]}
+    expected = {"total": 0, "unknown_id": 0, "wrong_length": 0,
+                "by_message": {m.name: 0 for m in inputs.values()}}
+    for (ident, length), n in counts.items():
+        if ident in PLANT_IDS:
+            continue
+        expected["total"] += n
+        m = inputs.get(ident)
+        if m is None:
+            expected["unknown_id"] += n
+        elif length != m.length:
+            expected["wrong_length"] += n
+        else:
+            expected["by_message"][m.name] += n
+    c.info(f"sent (from candump): {expected['total']} frames: {expected['unknown_id']} unknown "
+           f"ID, {expected['wrong_length']} wrong length, {expected['by_message']}")
+    for key in ("total", "unknown_id", "wrong_length"):
+        got = dig(tele, "rx", key)
+        c.ok(got == expected[key], f"rx.{key}: plant counted {got}, sent {expected[key]}"
+             f"{'' if got is None else f' (lost {expected[key] - got})'}")
+    for name, n in expected["by_message"].items():
+        got = rx_count(tele, name)
+        c.ok(got == n, f"rx.by_message.{name}: plant counted {got}, sent {n}")
+    for field in ("rx_dropped", "kernel_rx_dropped"):
+        v = dig(tele, "bus", field)
+        if v is not None:
+            c.ok(v == 0, f"bus.{field} = {v}")
+    for name, fname in (("EngineTorque", "candump-0x100.log"), ("BrakePressure", "candump-0x101.log")):
+        frames, _, _ = parse_candump(os.path.join(d, fname))
+        want = counter_errors(frames, db.get_message_by_name(name).length)
+        got = counter_count(tele, name)
+        c.ok(got == want, f"counter_errors.{name}: plant counted {got}; recounted from candump "
+             f"(frames whose counter is not the previous + 1 mod 16): {want}")
+    # PlantState keeps its cycle during the flood.
+    plant, _, _ = parse_candump(os.path.join(d, "candump-plant.log"))
+    t0, t1 = float(meta["t_flood_start"]), float(meta["t_flood_end"])
+    c.info(f"flood lasted {t1 - t0:.2f} s; {sum(counts.values())} frames on the bus in the case")
+    check_cycles(c, db, plant, t0, t1, ids=("202",), label="during the flood: ")
+
+
+def case_link_down(c, d, args, db):
+    meta = read_meta(d)
+    tele = telemetry(d)
+    c.ok(meta.get("alive_after_up") == "1", "plant alive 4 s after the interface came back up")
+    check_exit(c, meta, tele)
+    frames, drops, _ = parse_candump(os.path.join(d, "candump.log"))
+    t_down, t_up, t_stop = float(meta["t_down"]), float(meta["t_up"]), float(meta["t_stop"])
+    before = [f for f in frames if f[0] < t_down and f[1] in PLANT_IDS]
+    c.ok(len(before) > 0, f"{len(before)} plant frames before the interface went down")
+    during = [f for f in frames if t_down + 0.05 < f[0] < t_up - 0.05]
+    c.ok(not during, f"no frames while vcan0 was down ({len(during)} seen)")
+    for key in PLANT_IDS:
+        name = db.get_message_by_frame_id(int(key, 16)).name
+        after = [t for t, i, _ in frames if i == key and t >= t_up]
+        if c.ok(bool(after), f"0x{key} {name} published again after up"):
+            c.ok(after[0] - t_up <= 2.5,
+                 f"0x{key} {name} resumed {after[0] - t_up:.3f} s after up (limit 2.5 s: the "
+                 f"plant retries every second)")
+    resumed = [t for t, i, _ in frames if i == "202" and t >= t_up]
+    if resumed:
+        check_cycles(c, db, frames, resumed[0] + 0.2, t_stop, label="after resuming: ")
+    sf = dig(tele, "bus", "send_failed")
+    rc = dig(tele, "bus", "reconnects")
+    c.ok(isinstance(sf, int) and sf > 0, f"TELEMETRY bus.send_failed = {sf} (> 0: sends failed "
+         f"while down; about {2.0 / 0.01 * 3 + 20:.0f} frames were due)")
+    c.ok(isinstance(rc, int) and rc >= 1, f"TELEMETRY bus.reconnects = {rc} (>= 1)")
+    c.info(f"TELEMETRY tx.failed = {dig(tele, 'tx', 'failed')}")
+    c.ok(drops == 0, f"candump reported {drops} dropped frames")
+
+
+def align(a, b, edge=2):
+    """True if sequences a and b are equal after trimming at most `edge` items at each end of
+    either; returns (ok, matched length, shift)."""
+    best = (False, 0, None)
+    for s in range(-edge, edge + 1):
+        # b[i] should equal a[i + s]
+        lo = max(0, -s)
+        hi = min(len(b), len(a) - s)
+        if hi <= lo:
+            continue
+        if all(a[i + s] == b[i] for i in range(lo, hi)):
+            unmatched_a = (lo + s) + (len(a) - (hi + s))
+            unmatched_b = lo + (len(b) - hi)
+            ok = (lo + s) <= edge and len(a) - (hi + s) <= edge and lo <= edge \
+                and len(b) - hi <= edge
+            if ok and (not best[0] or hi - lo > best[1]):
+                best = (True, hi - lo, s, unmatched_a, unmatched_b)
+    return best
+
+
+def case_sigterm(c, d, args, db):
+    meta = read_meta(d)
+    tele = telemetry(d)
+    check_exit(c, meta, tele)
+    path = os.path.join(d, "plant.log")
+    if not c.ok(os.path.exists(path) and os.path.getsize(path) > 0, "plant wrote its --log"):
+        return
+    with open(path, "rb") as f:
+        raw = f.read()
+    c.ok(raw.endswith(b"\n"), f"the log ends with a whole line (last byte {raw[-1:]!r})")
+    log, _, bad = parse_candump(path)
+    c.ok(not bad, f"every one of {len(log)} log lines parses as candump -l"
+         f"{' (first bad: ' + bad[0] + ')' if bad else ''}")
+    dump, drops, _ = parse_candump(os.path.join(d, "candump.log"))
+    c.ok(drops == 0, f"candump reported {drops} dropped frames")
+    for key in PLANT_IDS:
+        name = db.get_message_by_frame_id(int(key, 16)).name
+        a = [data for _, i, data in log if i == key]
+        b = [data for _, i, data in dump if i == key]
+        res = align(a, b)
+        c.ok(res[0], f"0x{key} {name}: log {len(a)} frames, candump {len(b)}; same payloads in "
+             f"the same order, at most 2 unmatched at either edge"
+             f"{f' (matched {res[1]}, shift {res[2]})' if res[0] else ''}")
+        got = dig(tele, "tx", "by_message", name)
+        if isinstance(got, dict):
+            got = got.get("sent")
+        c.ok(got == len(a), f"0x{key} {name}: TELEMETRY tx.by_message {got} = log {len(a)}")
+    # Frames the plant received: all in the log, in order, identical to candump's.
+    a = [data for _, i, data in log if i == "100"]
+    b = [data for _, i, data in dump if i == "100"]
+    c.ok(a == b and len(b) == 50, f"received EngineTorque: log {len(a)}, candump {len(b)} "
+         f"(cangen sent 50), identical")
+    c.ok(rx_count(tele, "EngineTorque") == 50,
+         f"TELEMETRY rx.by_message.EngineTorque = {rx_count(tele, 'EngineTorque')} (50)")
+    # The clocks of the two recordings, for the record: the same frames, their time stamps.
+    tl = {(i, data): t for t, i, data in log if i == "203"}
+    offs = [t - tl[(i, data)] for t, i, data in dump if i == "203" and (i, data) in tl]
+    if offs:
+        c.info(f"candump time minus log time of the same PlantClock frames: median "
+               f"{pct(offs, 0.5) * 1e6:.0f} us, max {max(offs) * 1e6:.0f} us")
+
+
+CASES = {
+    "cycle-times": case_cycle_times,
+    "closed-loop": case_closed_loop,
+    "malformed-flood": case_malformed_flood,
+    "link-down": case_link_down,
+    "sigterm": case_sigterm,
+}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("case", choices=sorted(CASES))
+    ap.add_argument("dir")
+    ap.add_argument("--repo", required=True)
+    ap.add_argument("--hillsim", required=True)
+    args = ap.parse_args()
+    c = Case(args.case)
+    if not os.path.exists(os.path.join(args.dir, "meta.env")):
+        c.ok(False, f"no record in {args.dir}: the case did not run (see the guest's log)")
+    else:
+        try:
+            CASES[args.case](c, args.dir, args, load_db(args.repo))
+        except Exception as err:  # a record that breaks the checker is a failed case, loudly
+            c.ok(False, f"checker error: {type(err).__name__}: {err}")
+    print(f"{'FAIL' if c.failures else 'PASS'} {args.case}")
+    return 1 if c.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

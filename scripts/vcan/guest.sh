@@ -1,0 +1,231 @@
+#!/usr/bin/env bash
+# Guest side of scripts/vcan-test.sh: runs every vcan case, one after the other, on a real
+# vcan0 (inside the VM of scripts/vcan-vm.sh, or on a host whose kernel has vcan) and records
+# what it saw. It judges nothing: scripts/vcan/check.py reads the records afterwards (on the
+# host, outside the slow emulation) and prints PASS or FAIL per case.
+#
+#   scripts/vcan/guest.sh HILLSIM PYTHON OUTDIR [CASE...]
+#
+# HILLSIM: the built `hillsim` binary; PYTHON: an interpreter with python-can and cantools;
+# OUTDIR: where each case writes OUTDIR/<case>/ (must survive the VM: under $VCAN_OUT).
+# Cases (default: all): cycle-times closed-loop malformed-flood link-down sigterm.
+# Every process this script starts is tracked by its PID and ended by that PID.
+set -uo pipefail
+
+hillsim="${1:?usage: guest.sh HILLSIM PYTHON OUTDIR [CASE...]}"
+py="${2:?python}"
+outdir="${3:?outdir}"
+shift 3
+cases=("$@")
+[ ${#cases[@]} -gt 0 ] || cases=(cycle-times closed-loop malformed-flood link-down sigterm)
+iface="${HILLSIM_VCAN_IF:-vcan0}"
+here="$(cd "$(dirname "$0")" && pwd)"
+repo="$(cd "$here/../.." && pwd)"
+# Scratch space for the large flood capture: the guest's own /tmp (fast, in memory) rather
+# than the shared folder, so that candump keeps up with cangen.
+scratch="$(mktemp -d 2>/dev/null || echo "$outdir/.scratch")"
+mkdir -p "$scratch"
+
+say() { echo "vcan-guest: $(date +%T.%N | cut -c1-12) $*" >&2; }
+now() { date +%s.%N; }
+
+# Kernel receive buffer for our candump sockets: large, so that the reference recording does
+# not lose frames while cangen floods the bus (drops are reported with -d and checked).
+rcvbuf=$((16 * 1024 * 1024))
+
+plant_pid=""
+dump_pid=""
+
+# start_dump FILE [FILTER]: candump in log format (candump -l's line format on stdout), with
+# drop monitoring, surviving the interface going down (-D).
+start_dump() {
+    candump -L -d -D -r "$rcvbuf" "$iface${2:+,$2}" >"$1" 2>"$1.err" &
+    dump_pid=$!
+    sleep 0.3
+}
+
+stop_dump() {
+    if [ -n "$dump_pid" ]; then
+        sleep 0.3
+        kill -INT "$dump_pid" 2>/dev/null
+        wait "$dump_pid" 2>/dev/null
+        dump_pid=""
+    fi
+}
+
+# start_plant DIR [ARGS...]: the plant with its log, stdout and stderr in DIR; waits for its
+# first PlantState frame (or 20 s) so that a case starts on a publishing plant.
+start_plant() {
+    local d="$1"
+    shift
+    "$hillsim" run -i "$iface" --log "$d/plant.log" "$@" >"$d/plant.stdout" 2>"$d/plant.stderr" &
+    plant_pid=$!
+    echo "plant_pid=$plant_pid" >>"$d/meta.env"
+    local t0
+    t0=$(now)
+    if timeout 20 candump -n 1 "$iface,202:7FF" >/dev/null 2>&1; then
+        echo "plant_first_frame_after_s=$(awk -v a="$t0" -v b="$(now)" 'BEGIN{printf "%.3f", b-a}')" >>"$d/meta.env"
+    else
+        say "plant sent no PlantState within 20 s (see $d/plant.stderr)"
+        echo "plant_first_frame_after_s=none" >>"$d/meta.env"
+    fi
+}
+
+# stop_plant DIR [SIGNAL]: signals the plant (SIGTERM by default), waits up to 15 s, records
+# its exit status (137 recorded as killed if it had to be killed).
+stop_plant() {
+    local d="$1" sig="${2:-TERM}" i rc
+    [ -n "$plant_pid" ] || return 0
+    if kill -0 "$plant_pid" 2>/dev/null; then
+        echo "alive_before_stop=1" >>"$d/meta.env"
+    else
+        echo "alive_before_stop=0" >>"$d/meta.env"
+    fi
+    echo "stop_signal=$sig" >>"$d/meta.env"
+    echo "t_stop=$(now)" >>"$d/meta.env"
+    kill -s "$sig" "$plant_pid" 2>/dev/null
+    for i in $(seq 1 150); do
+        kill -0 "$plant_pid" 2>/dev/null || break
+        sleep 0.1
+    done
+    if kill -0 "$plant_pid" 2>/dev/null; then
+        say "plant did not exit within 15 s of SIG$sig: killing it"
+        echo "killed_after_timeout=1" >>"$d/meta.env"
+        kill -KILL "$plant_pid" 2>/dev/null
+    fi
+    wait "$plant_pid"
+    rc=$?
+    echo "plant_exit=$rc" >>"$d/meta.env"
+    plant_pid=""
+    : "$i"
+}
+
+new_case() {
+    local d="$outdir/$1"
+    rm -rf "$d"
+    mkdir -p "$d"
+    echo "case=$1" >"$d/meta.env"
+    echo "t_case_start=$(now)" >>"$d/meta.env"
+    echo "$d"
+}
+
+# a. The plant's messages at their cycle times, recorded by candump for 5 s.
+case_cycle_times() {
+    local d
+    d=$(new_case cycle-times)
+    start_plant "$d"
+    sleep 0.5
+    start_dump "$d/candump.log"
+    echo "t_record_start=$(now)" >>"$d/meta.env"
+    sleep 5
+    echo "t_record_end=$(now)" >>"$d/meta.env"
+    stop_dump
+    # SIGINT here (SIGTERM in the sigterm case): both must stop the plant cleanly.
+    stop_plant "$d" INT
+}
+
+# b. A python-can ECU (engine ramp and the paper's brake law) in closed loop with the plant.
+case_closed_loop() {
+    local d
+    d=$(new_case closed-loop)
+    start_plant "$d"
+    start_dump "$d/candump.log"
+    "$py" "$here/ecu_closed_loop.py" --channel "$iface" --repo "$repo" --out "$d" \
+        >"$d/ecu.stdout" 2>"$d/ecu.stderr"
+    echo "ecu_exit=$?" >>"$d/meta.env"
+    stop_dump
+    stop_plant "$d"
+}
+
+# c. Malformed frames with cansend, then a 10 s cangen flood at full rate.
+case_malformed_flood() {
+    local d f
+    d=$(new_case malformed-flood)
+    start_plant "$d"
+    # The reference recording goes to the guest's memory (it is large), the plant's own
+    # frames and the counts to $d afterwards.
+    start_dump "$scratch/flood.log"
+    sleep 0.5
+    # Wrong lengths for the plant's inputs (EngineTorque and BrakePressure need 8 bytes,
+    # PlantCommand 8), unknown standard IDs, extended IDs (including the extended 0x100, which
+    # is not the standard EngineTorque).
+    for f in 100# 100#01 100#0102030405 100#01020304050607 101# 101#0102 101#010203040506 \
+        110#01 110#01020304 123#DEADBEEF 7FF#00 000# 1FF#0011223344556677 \
+        00000100#0011223344556677 00000101#00 1FFFFFFF#00 12345678#1122; do
+        cansend "$iface" "$f" 2>>"$d/cansend.err" || echo "cansend $f failed" >>"$d/cansend.err"
+    done
+    sleep 0.5
+    echo "t_flood_start=$(now)" >>"$d/meta.env"
+    # 10 s at full rate (-g 0): EngineTorque with random payloads (random rolling counters),
+    # BrakePressure with every length 0..8, then random extended IDs with random lengths.
+    timeout 4 cangen "$iface" -g 0 -I 100 -L 8 -D r 2>"$d/cangen1.err"
+    timeout 3 cangen "$iface" -g 0 -I 101 -L i -D r 2>"$d/cangen2.err"
+    timeout 3 cangen "$iface" -g 0 -e -I r -L r -D r 2>"$d/cangen3.err"
+    echo "t_flood_end=$(now)" >>"$d/meta.env"
+    sleep 1
+    stop_plant "$d"
+    stop_dump
+    # The plant's own frames (PlantState's cycle during the flood) and per-ID/length counts.
+    awk '$3 ~ /^20[0-3]#/' "$scratch/flood.log" >"$d/candump-plant.log"
+    awk '/^\(/ { split($3, p, "#"); n = length(p[2]) / 2; c[p[1] " " n]++ }
+         /DROPCOUNT/ { print > "/dev/stderr" }
+         END { for (k in c) print k, c[k] }' "$scratch/flood.log" 2>"$d/candump.drops" |
+        sort >"$d/candump-counts.txt"
+    # The EngineTorque frames themselves, to recount rolling-counter errors independently.
+    awk '$3 ~ /^100#/' "$scratch/flood.log" >"$d/candump-0x100.log"
+    awk '$3 ~ /^101#/' "$scratch/flood.log" >"$d/candump-0x101.log"
+    grep -c . "$scratch/flood.log" >"$d/candump-lines.txt"
+    cp "$scratch/flood.log.err" "$d/candump.log.err"
+    rm -f "$scratch/flood.log"
+}
+
+# d. vcan0 down for 2 s, then up.
+case_link_down() {
+    local d
+    d=$(new_case link-down)
+    start_plant "$d"
+    start_dump "$d/candump.log"
+    sleep 2
+    echo "t_down=$(now)" >>"$d/meta.env"
+    ip link set "$iface" down
+    sleep 2
+    ip link set "$iface" up
+    echo "t_up=$(now)" >>"$d/meta.env"
+    sleep 4
+    if kill -0 "$plant_pid" 2>/dev/null; then
+        echo "alive_after_up=1" >>"$d/meta.env"
+    else
+        echo "alive_after_up=0" >>"$d/meta.env"
+    fi
+    stop_dump
+    stop_plant "$d"
+}
+
+# e. SIGTERM: exit status, and the plant's log against candump's recording.
+case_sigterm() {
+    local d
+    d=$(new_case sigterm)
+    start_dump "$d/candump.log"
+    start_plant "$d"
+    sleep 1
+    # Frames for the plant to receive (and log): 50 EngineTorque frames, one every 10 ms.
+    cangen "$iface" -g 10 -n 50 -I 100 -L 8 -D i 2>"$d/cangen.err"
+    sleep 2
+    stop_plant "$d" TERM
+    stop_dump
+}
+
+for c in "${cases[@]}"; do
+    say "case $c: start"
+    case "$c" in
+        cycle-times) case_cycle_times ;;
+        closed-loop) case_closed_loop ;;
+        malformed-flood) case_malformed_flood ;;
+        link-down) case_link_down ;;
+        sigterm) case_sigterm ;;
+        *) say "unknown case $c"; exit 2 ;;
+    esac
+    say "case $c: recorded"
+done
+rm -rf "$scratch"
+exit 0
