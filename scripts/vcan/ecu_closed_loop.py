@@ -18,6 +18,7 @@ recorded with its kernel receive timestamp. It writes, in --out:
 
 * ecu_x.csv: t_s (since RESET, receive time), x_m, v_mps of every BodyMotion frame;
 * ecu_clock.csv: t_s, sim_time_ms of every PlantClock frame;
+* ecu_tx.csv: t_s (since RESET, send time), the wheel torque and pressure of every cycle sent;
 * ecu_meta.json: the parameters used, the release time, the loop's lateness percentiles,
   frames sent and received.
 
@@ -136,8 +137,11 @@ def main():
     sent = {"EngineTorque": 0, "BrakePressure": 0, "PlantCommand": 0}
     send_errors = 0
 
+    tx_log = []  # (monotonic send time, M_k, pressure) of every cycle after RESET
+
     def send_inputs(m_k, pressure):
         nonlocal send_errors
+        tx_log.append((time.monotonic(), m_k, pressure))
         t_in = m_k / (veh["u_tr"] * veh["eta_tr"])
         try:
             bus.send(frame(m_torque, {"EngineTorque": t_in, "EngTrqCounter": counters["t"]}))
@@ -162,6 +166,7 @@ def main():
     sent["PlantCommand"] += 1
     t0_wall = time.time()
     t0 = time.monotonic()
+    tx_log.clear()
     with rec.lock:
         rec.latest_x = None  # only displacements measured after the RESET count
 
@@ -201,6 +206,10 @@ def main():
         for ts, x, v in xs:
             if ts >= t0_wall:
                 f.write(f"{ts - t0_wall:.6f},{x:.6f},{v:.4f}\n")
+    with open(os.path.join(args.out, "ecu_tx.csv"), "w") as f:
+        f.write("t_s,wheel_torque_nm,pressure_bar\n")
+        for ts, m_k, pressure in tx_log:
+            f.write(f"{ts - t0:.6f},{m_k:.3f},{pressure:.4f}\n")
     with open(os.path.join(args.out, "ecu_clock.csv"), "w") as f:
         f.write("t_s,sim_time_ms\n")
         for ts, st in clock:
