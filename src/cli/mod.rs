@@ -4,4 +4,8 @@
 //! logic.
 
 pub mod dbc;
+pub mod demo;
+pub mod ecu;
+pub mod run;
 pub mod sim;
+pub mod stop;
