@@ -35,18 +35,28 @@ rcvbuf=$((16 * 1024 * 1024))
 
 plant_pid=""
 dump_pid=""
+dump_file=""
 
 # start_dump FILE [FILTER]: candump in log format (candump -l's line format on stdout), with
 # drop monitoring, surviving the interface going down (-D).
 start_dump() {
+    dump_file="$1"
     candump -L -d -D -r "$rcvbuf" "$iface${2:+,$2}" >"$1" 2>"$1.err" &
     dump_pid=$!
     sleep 0.3
 }
 
 stop_dump() {
+    local size=-1 i
     if [ -n "$dump_pid" ]; then
-        sleep 0.3
+        # candump may still be draining its socket (the emulated guest is slow): wait until
+        # its file stops growing (at most 10 s) before stopping it.
+        for i in $(seq 1 20); do
+            [ "$(stat -c %s "$dump_file")" = "$size" ] && break
+            size=$(stat -c %s "$dump_file")
+            sleep 0.5
+        done
+        : "$i"
         kill -INT "$dump_pid" 2>/dev/null
         wait "$dump_pid" 2>/dev/null
         dump_pid=""
@@ -119,9 +129,9 @@ case_cycle_times() {
     echo "t_record_start=$(now)" >>"$d/meta.env"
     sleep 5
     echo "t_record_end=$(now)" >>"$d/meta.env"
-    stop_dump
     # SIGINT here (SIGTERM in the sigterm case): both must stop the plant cleanly.
     stop_plant "$d" INT
+    stop_dump
 }
 
 # b. A python-can ECU (engine ramp and the paper's brake law) in closed loop with the plant.
@@ -133,8 +143,8 @@ case_closed_loop() {
     "$py" "$here/ecu_closed_loop.py" --channel "$iface" --repo "$repo" --out "$d" \
         >"$d/ecu.stdout" 2>"$d/ecu.stderr"
     echo "ecu_exit=$?" >>"$d/meta.env"
-    stop_dump
     stop_plant "$d"
+    stop_dump
 }
 
 # c. Malformed frames with cansend, then a 10 s cangen flood at full rate.
@@ -188,7 +198,9 @@ case_link_down() {
     sleep 2
     echo "t_down=$(now)" >>"$d/meta.env"
     ip link set "$iface" down
+    echo "t_down_done=$(now)" >>"$d/meta.env"
     sleep 2
+    echo "t_up_start=$(now)" >>"$d/meta.env"
     ip link set "$iface" up
     echo "t_up=$(now)" >>"$d/meta.env"
     sleep 4
@@ -197,8 +209,8 @@ case_link_down() {
     else
         echo "alive_after_up=0" >>"$d/meta.env"
     fi
-    stop_dump
     stop_plant "$d"
+    stop_dump
 }
 
 # e. SIGTERM: exit status, and the plant's log against candump's recording.
