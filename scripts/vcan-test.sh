@@ -82,7 +82,8 @@ out="$repo/target/vcan-out"
 cases_dir="$out/cases"
 mkdir -p "$cases_dir"
 for c in "${cases[@]}"; do rm -rf "${cases_dir:?}/$c"; done
-log "recording ${#cases[@]} cases on vcan0 (one VM boot where the host has no vcan)"
+log "recording ${#cases[@]} cases on vcan0 (one VM boot where the host has no vcan); host load" \
+    "average $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores (timing in the guest suffers from it)"
 set +e
 scripts/vcan-vm.sh --timeout "${HILLSIM_VCAN_TIMEOUT:-480}" -- \
     bash "$repo/scripts/vcan/guest.sh" "$hillsim" "$py_real" "$cases_dir" "${cases[@]}" \

@@ -353,15 +353,24 @@ def case_closed_loop(c, d, args, db):
     c.info(f"ECU loop lateness p50 {late['p50'] * 1e3:.2f} ms, p99 {late['p99'] * 1e3:.2f} ms, "
            f"max {late['max'] * 1e3:.1f} ms; gap between its sends p99 "
            f"{pct(gaps, 0.99) * 1e3:.1f} ms, max {max(gaps) * 1e3:.1f} ms (emulation)")
+    lag = ecu.get("read_lag_s") or {}
+    if lag.get("p50") is not None:
+        c.info(f"ECU read each frame after it arrived (kernel time stamp): p50 "
+               f"{lag['p50'] * 1e3:.1f} ms, p99 {lag['p99'] * 1e3:.1f} ms, max "
+               f"{lag['max'] * 1e3:.1f} ms")
 
     # The tolerance. Structural delays of the loop: the plant holds each input frame up to one
     # ECU cycle (10 ms) and applies it on its next 1 ms tick; x reaches the ECU up to one
     # publishing cycle (10 ms) old; the ECU acts on its next cycle (10 ms): 3 cycles. vcan
     # itself adds microseconds; the emulated guest adds scheduling delay, for which 2 more
-    # cycles are allowed: T = 5 cycles = 50 ms, as a time shift. Amplitude: two quanta of
-    # BodyDisplacement (1e-5 m), the signal's rounding.
+    # cycles are allowed: T = 5 cycles = 50 ms, as a time shift. Amplitude: 0.1 mm (1.2 % of
+    # e). In the elastic zone the tyre sticks and slips every ~0.4 s, and each slip (~0.1 s)
+    # stops where the torque during it leaves the body; the emulated plant skips ticks, so the
+    # torque is applied at plant times known only to the clock map's error, which moves the
+    # stuck positions by up to 0.08 mm (measured). A plant 2 % off in tyre stiffness or mass
+    # is already outside (0.11 mm and 9.5 mm, tried offline on a recorded run).
     tol_t = 5 * cycle
-    tol_x = 2e-5
+    tol_x = 1e-4
     # Against the scenario (the ideal ramp), the plant held each torque until the ECU's next
     # frame; under emulation the ECU's frames are further apart than 10 ms (measured from its
     # send log): the time tolerance grows by the longest gap beyond one cycle.

@@ -75,6 +75,7 @@ class Recorder(threading.Thread):
         self.latest_x = None
         self.received = 0
         self.decode_errors = 0
+        self.read_lag = []
         self.stop = threading.Event()
 
     def run(self):
@@ -83,6 +84,8 @@ class Recorder(threading.Thread):
             if msg is None or msg.is_error_frame:
                 continue
             self.received += 1
+            # How long the frame waited in the socket before this thread read it.
+            self.read_lag.append(time.time() - msg.timestamp)
             try:
                 if msg.arbitration_id == self.body.frame_id and not msg.is_extended_id:
                     s = self.body.decode(msg.data)
@@ -224,6 +227,11 @@ def main():
             "p50": percentile(lateness, 0.50),
             "p99": percentile(lateness, 0.99),
             "max": max(lateness) if lateness else None,
+        },
+        "read_lag_s": {
+            "p50": percentile(rec.read_lag, 0.50),
+            "p99": percentile(rec.read_lag, 0.99),
+            "max": max(rec.read_lag) if rec.read_lag else None,
         },
         "sent": sent,
         "send_errors": send_errors,
