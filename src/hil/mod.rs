@@ -7,8 +7,10 @@
 //! each of those stays in its own module, and this one only wires them together.
 
 pub mod bench;
+pub mod bus_test;
 pub mod candump;
 pub mod core;
+pub mod faults;
 pub mod ids;
 pub mod inputs;
 pub mod lockstep;
@@ -17,3 +19,4 @@ pub mod outputs;
 pub mod schedule;
 pub mod telemetry;
 pub mod timeouts;
+pub mod virtual_test;
