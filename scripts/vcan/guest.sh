@@ -64,10 +64,17 @@ stop_dump() {
 }
 
 # start_plant DIR [ARGS...]: the plant with its log, stdout and stderr in DIR; waits for its
-# first PlantState frame (or 20 s) so that a case starts on a publishing plant.
+# first PlantState frame (or 20 s) so that a case starts on a publishing plant. The plant runs
+# as a HIL bench runs it, with real-time priority (HILLSIM_VCAN_RT_PRIORITY, default 80; set
+# it empty to run at normal priority), so that the load the cases put on the guest (cangen,
+# candump, python) competes with it as it would on a bench.
 start_plant() {
     local d="$1"
     shift
+    local prio="${HILLSIM_VCAN_RT_PRIORITY-80}"
+    if [ -n "$prio" ]; then
+        set -- --rt-priority "$prio" "$@"
+    fi
     "$hillsim" run -i "$iface" --log "$d/plant.log" "$@" >"$d/plant.stdout" 2>"$d/plant.stderr" &
     plant_pid=$!
     echo "plant_pid=$plant_pid" >>"$d/meta.env"
