@@ -70,10 +70,13 @@ fn the_thread_ends_at_its_last_absolute_deadline() {
         elapsed >= ideal,
         "ended before its last deadline: {elapsed} ns"
     );
-    // Loose: 250 ms of slack on a 1 s run, for a loaded CI machine.
+    // On absolute deadlines the end is the last deadline plus that tick's lateness (at most
+    // the largest lateness seen), plus thread start and join: no per-tick drift. A relative
+    // sleep would add its overhead 2,000 times. The slack allows for a loaded CI machine.
+    let max_late = report.lateness.percentiles().max_ns;
     assert!(
-        elapsed < ideal + 250_000_000,
-        "took {elapsed} ns for {n} ticks"
+        elapsed < ideal + max_late + 100_000_000,
+        "took {elapsed} ns for {n} ticks (largest lateness {max_late} ns)"
     );
 }
 

@@ -38,6 +38,9 @@ fn each_message_keeps_its_own_absolute_grid() {
             .unwrap();
         (report, calls, start)
     });
+    // The stop timer itself may fire late on a loaded machine: count against the time the
+    // schedule really ran.
+    let ran_ns = MonoTime::now().saturating_since(start);
     let [fast, slow] = &report.messages[..] else {
         panic!("two reports");
     };
@@ -52,15 +55,16 @@ fn each_message_keeps_its_own_absolute_grid() {
         assert_eq!(m.failed, 0);
         // Every ideal instant is on the grid, and consecutive ones are a period apart unless
         // periods were skipped (counted).
-        let mut skipped = 0;
+        // A first transmission more than a period late skips the slots before it (counted).
+        assert_eq!(ideals[0] % period, 0, "{}: first transmission on the grid", m.name);
+        let mut skipped = ideals[0] / period;
         for w in ideals.windows(2) {
-            assert_eq!(w[0] % period, 0);
+            assert_eq!(w[1] % period, 0);
             skipped += (w[1] - w[0]) / period - 1;
         }
         assert_eq!(skipped, m.skipped, "{}", m.name);
-        assert_eq!(ideals[0], 0, "{}: first transmission at the offset", m.name);
-        // Loose: over ~395 ms the count is right within the skips and a period.
-        let expected = 395_000_000 / period;
+        // Loose: over the time it ran the count is right within the skips and two periods.
+        let expected = ran_ns.saturating_sub(offset) / period;
         assert!(
             (m.sent + m.skipped).abs_diff(expected) <= 2,
             "{}: {} sent + {} skipped, expected about {expected}",
