@@ -101,6 +101,21 @@ fn sign_extend(bits: u64, size: u32) -> i64 {
     ((bits << shift) as i64) >> shift
 }
 
+/// Round half to even, as Python's `round` (and `f64::round_ties_even`), without the library
+/// call that `round_ties_even` becomes on baseline x86-64: adding and subtracting 2^52 rounds
+/// in the FPU's round-to-nearest-even mode. Values of 2^52 and more are already integers.
+#[inline]
+fn round_half_even(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    if a < TWO_52 {
+        let r = (a + TWO_52) - TWO_52;
+        r.copysign(x)
+    } else {
+        x
+    }
+}
+
 fn in_ranges(ranges: &[(u64, u64)], v: u64) -> bool {
     ranges.iter().any(|&(lo, hi)| lo <= v && v <= hi)
 }
@@ -169,7 +184,7 @@ impl Signal {
             ValueKind::Float32 => u64::from((raw as f32).to_bits()),
             ValueKind::Float64 => raw.to_bits(),
             ValueKind::Unsigned => {
-                let r = raw.round_ties_even();
+                let r = round_half_even(raw);
                 let max = if self.size == 64 {
                     u64::MAX
                 } else {
@@ -179,7 +194,7 @@ impl Signal {
                 (r as u64).min(max)
             }
             ValueKind::Signed => {
-                let r = raw.round_ties_even();
+                let r = round_half_even(raw);
                 let lo = -(1i128 << (self.size - 1));
                 let hi = (1i128 << (self.size - 1)) - 1;
                 ((r as i128).clamp(lo, hi) as i64) as u64
@@ -197,7 +212,7 @@ impl Signal {
     pub fn encode_strict(&self, physical: f64) -> Result<u64, EncodeError> {
         let raw = self.unrounded_raw(physical);
         let is_float = matches!(self.kind, ValueKind::Float32 | ValueKind::Float64);
-        let rounded = if is_float { raw } else { raw.round_ties_even() };
+        let rounded = if is_float { raw } else { round_half_even(raw) };
         let in_table = !is_float
             && rounded.is_finite()
             && !self.choices.is_empty()
@@ -271,28 +286,8 @@ impl Message {
         }
     }
 
-    /// Decode `data`, calling `sink(signal index, raw bits)` for each signal that takes part,
-    /// in file order. Signals that lie past the message's length are skipped (warned at load).
-    pub fn decode_bits(
-        &self,
-        data: &[u8],
-        mut sink: impl FnMut(usize, u64),
-    ) -> Result<(), DecodeError> {
-        if data.len() < self.length {
-            return Err(DecodeError::TooShort {
-                need: self.length,
-                got: data.len(),
-            });
-        }
-        let data = &data[..self.length];
-        if !self.has_mux {
-            for (i, s) in self.signals.iter().enumerate() {
-                if s.layout.end_byte <= data.len() {
-                    sink(i, s.bits(data));
-                }
-            }
-            return Ok(());
-        }
+    /// cantools refuses a frame whose active multiplexer holds a value that selects nothing.
+    fn check_multiplexers(&self, data: &[u8]) -> Result<(), DecodeError> {
         for (i, s) in self.signals.iter().enumerate() {
             if s.mux.is_multiplexer
                 && !s.mux.known_values.is_empty()
@@ -308,9 +303,49 @@ impl Message {
                 }
             }
         }
-        for (i, s) in self.signals.iter().enumerate() {
-            if s.layout.end_byte <= data.len() && self.is_active(i, data) {
-                sink(i, s.bits(data));
+        Ok(())
+    }
+
+    /// Decode `data`, calling `sink(signal index, raw bits)` for each signal that takes part,
+    /// in file order. Signals that lie past the message's length are skipped (warned at load).
+    /// On error `sink` has not been called.
+    #[inline]
+    pub fn decode_bits(
+        &self,
+        data: &[u8],
+        mut sink: impl FnMut(usize, u64),
+    ) -> Result<(), DecodeError> {
+        if data.len() < self.length {
+            return Err(DecodeError::TooShort {
+                need: self.length,
+                got: data.len(),
+            });
+        }
+        let data = &data[..self.length];
+        if self.has_mux {
+            self.check_multiplexers(data)?;
+        }
+        if self.word_only {
+            // Classic frames: read the bytes once as two words, then shift and mask.
+            let buf: [u8; 8] = match data.try_into() {
+                Ok(b) => b,
+                Err(_) => {
+                    let mut b = [0u8; 8];
+                    b[..data.len()].copy_from_slice(data);
+                    b
+                }
+            };
+            let (le, be) = (u64::from_le_bytes(buf), u64::from_be_bytes(buf));
+            for (i, s) in self.signals.iter().enumerate() {
+                if !self.has_mux || self.is_active(i, data) {
+                    sink(i, s.layout.extract_word(le, be));
+                }
+            }
+        } else {
+            for (i, s) in self.signals.iter().enumerate() {
+                if s.layout.end_byte <= data.len() && (!self.has_mux || self.is_active(i, data)) {
+                    sink(i, s.bits(data));
+                }
             }
         }
         Ok(())
@@ -380,6 +415,7 @@ impl Message {
         }
         let out = &mut out[..self.length];
         out.fill(0);
+        let (mut le, mut be) = (0u64, 0u64);
         for (i, s) in self.signals.iter().enumerate() {
             if s.layout.end_byte > self.length {
                 continue;
@@ -399,8 +435,43 @@ impl Message {
                     });
                 }
             }
-            s.layout.insert(out, bits);
+            if self.word_only {
+                s.layout.insert_word(&mut le, &mut be, bits);
+            } else {
+                s.layout.insert(out, bits);
+            }
+        }
+        if self.word_only {
+            let (l, b) = (le.to_le_bytes(), be.to_be_bytes());
+            for (k, o) in out.iter_mut().enumerate() {
+                *o = l[k] | b[k];
+            }
         }
         Ok(self.length)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_half_even;
+
+    #[test]
+    fn rounding_is_half_to_even_like_python() {
+        for (x, r) in [
+            (0.5, 0.0),
+            (1.5, 2.0),
+            (2.5, 2.0),
+            (-0.5, -0.0),
+            (-1.5, -2.0),
+            (-2.5, -2.0),
+            (2.4999999999999996, 2.0),
+            (1e300, 1e300),
+            (4_503_599_627_370_497.0, 4_503_599_627_370_497.0),
+        ] {
+            assert_eq!(round_half_even(x), r, "{x}");
+            assert_eq!(round_half_even(x), x.round_ties_even(), "{x}");
+        }
+        assert!(round_half_even(f64::NAN).is_nan());
+        assert_eq!(round_half_even(f64::INFINITY), f64::INFINITY);
     }
 }

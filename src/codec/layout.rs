@@ -31,6 +31,9 @@ pub struct Layout {
     /// `size` low bits set.
     mask: u64,
     order: ByteOrder,
+    /// Right shift of the signal in the frame's first 8 bytes read as one little-endian
+    /// (Intel) or big-endian (Motorola) `u64`; meaningful when `end_byte <= 8`.
+    word_shift: u32,
 }
 
 impl Layout {
@@ -52,6 +55,7 @@ impl Layout {
                     shift: start_bit % 8,
                     mask,
                     order,
+                    word_shift: start_bit.min(63),
                 }
             }
             ByteOrder::BigEndian => {
@@ -65,6 +69,7 @@ impl Layout {
                     shift: 8 * n_bytes - (msb % 8) - size,
                     mask,
                     order,
+                    word_shift: 64u32.saturating_sub(msb + size).min(63),
                 }
             }
         }
@@ -91,6 +96,33 @@ impl Layout {
             }
         };
         ((acc >> self.shift) as u64) & self.mask
+    }
+
+    /// True when the signal lies in the first 8 bytes (the word fast path applies).
+    #[inline]
+    pub fn in_first_word(&self) -> bool {
+        self.end_byte <= 8
+    }
+
+    /// The bits of the signal from the first 8 bytes, read once as `le` (little-endian) and
+    /// `be` (big-endian) words. Only for `in_first_word()` layouts.
+    #[inline]
+    pub fn extract_word(&self, le: u64, be: u64) -> u64 {
+        let w = match self.order {
+            ByteOrder::LittleEndian => le,
+            ByteOrder::BigEndian => be,
+        };
+        (w >> self.word_shift) & self.mask
+    }
+
+    /// OR the low `size` bits of `raw` into the words of `extract_word`.
+    #[inline]
+    pub fn insert_word(&self, le: &mut u64, be: &mut u64, raw: u64) {
+        let v = (raw & self.mask) << self.word_shift;
+        match self.order {
+            ByteOrder::LittleEndian => *le |= v,
+            ByteOrder::BigEndian => *be |= v,
+        }
     }
 
     /// OR the low `size` bits of `raw` into `data`. `data` must hold `end_byte` bytes.
@@ -170,6 +202,40 @@ mod tests {
         l.insert(&mut d, 0x8123_4567_89AB_CDEF);
         assert_eq!(l.extract(&d), 0x8123_4567_89AB_CDEF);
         assert_eq!(d[0], 0xEF << 3);
+    }
+
+    #[test]
+    fn word_path_agrees_with_byte_path() {
+        for (start, size, order) in [
+            (0, 64, ByteOrder::LittleEndian),
+            (7, 64, ByteOrder::BigEndian),
+            (4, 12, ByteOrder::LittleEndian),
+            (7, 12, ByteOrder::BigEndian),
+            (3, 8, ByteOrder::BigEndian),
+            (60, 4, ByteOrder::LittleEndian),
+            (56, 1, ByteOrder::BigEndian),
+        ] {
+            let l = Layout::new(start, size, order);
+            assert!(l.in_first_word());
+            let mut d = [0u8; 8];
+            l.insert(&mut d, 0xDEAD_BEEF_1234_5679);
+            let (mut le, mut be) = (0, 0);
+            l.insert_word(&mut le, &mut be, 0xDEAD_BEEF_1234_5679);
+            let merged: Vec<u8> = le
+                .to_le_bytes()
+                .iter()
+                .zip(be.to_be_bytes())
+                .map(|(a, b)| a | b)
+                .collect();
+            assert_eq!(merged, d, "{start}|{size} {order:?}");
+            let w = u64::from_le_bytes(d);
+            let wb = u64::from_be_bytes(d);
+            assert_eq!(
+                l.extract_word(w, wb),
+                l.extract(&d),
+                "{start}|{size} {order:?}"
+            );
+        }
     }
 
     #[test]

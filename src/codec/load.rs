@@ -660,6 +660,10 @@ impl<'a> Builder<'a> {
                 signals[p].mux.known_values = known;
             }
             let has_mux = signals.iter().any(|s| s.mux.parent.is_some());
+            let word_only = length <= 8
+                && signals
+                    .iter()
+                    .all(|s| s.layout.in_first_word() && s.layout.end_byte <= length);
             let mut senders: Vec<String> = m.transmitter.iter().cloned().collect();
             for t in transmitters.get(&raw_id).into_iter().flatten() {
                 if !senders.contains(t) && !is_placeholder(t) {
@@ -697,6 +701,7 @@ impl<'a> Builder<'a> {
                 send_type,
                 signals,
                 has_mux,
+                word_only,
             });
         }
         let mut by_id: Vec<(u32, usize)> = messages

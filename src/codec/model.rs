@@ -184,6 +184,8 @@ pub struct Message {
     pub signals: Vec<Signal>,
     /// True when any signal is multiplexed.
     pub(crate) has_mux: bool,
+    /// Every signal lies in the first 8 bytes and none past the length: the word fast path.
+    pub(crate) word_only: bool,
 }
 
 impl Message {
