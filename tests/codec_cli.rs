@@ -35,6 +35,40 @@ fn check_lists_messages_with_cycle_times() {
 }
 
 #[test]
+fn check_validates_a_binding_and_lists_every_port() {
+    let o = hillsim(
+        &["dbc", "check", "dbc/hillsim.dbc", "--binding", "builtin"],
+        None,
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(
+        out.contains("engine_torque            In  EngineTorque.EngineTorque"),
+        "{out}"
+    );
+    assert!(!out.contains("not bound"), "{out}");
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("b.toml");
+    std::fs::write(&p, "[ports]\nvelocity = \"BodyMotion.BodyVelocty\"\n").unwrap();
+    let o = hillsim(
+        &[
+            "dbc",
+            "check",
+            "dbc/hillsim.dbc",
+            "--binding",
+            p.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("did you mean BodyVelocity"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
 fn encode_then_decode_round_trips() {
     let o = hillsim(
         &[

@@ -32,6 +32,10 @@ enum DbcCommand {
     Check {
         /// The DBC file.
         file: PathBuf,
+        /// Also check a port binding (TOML) against the file and list where each port goes;
+        /// `builtin` is the compiled-in binding of dbc/hillsim.dbc.
+        #[arg(long)]
+        binding: Option<PathBuf>,
     },
     /// Decode frames given as ID#HEX, or candump log lines "(ts) iface ID#HEX" on stdin.
     Decode {
@@ -59,7 +63,7 @@ enum DbcCommand {
 /// Run `hillsim dbc ...`.
 pub fn run(args: DbcArgs) -> ExitCode {
     let file = match &args.command {
-        DbcCommand::Check { file }
+        DbcCommand::Check { file, .. }
         | DbcCommand::Decode { file, .. }
         | DbcCommand::Encode { file, .. } => file,
     };
@@ -71,7 +75,13 @@ pub fn run(args: DbcArgs) -> ExitCode {
         }
     };
     match args.command {
-        DbcCommand::Check { .. } => check(&db),
+        DbcCommand::Check { binding, .. } => {
+            let code = check(&db);
+            match binding {
+                Some(b) => check_binding(&db, &b),
+                None => code,
+            }
+        }
         DbcCommand::Decode { frames, json, .. } => decode(&db, &frames, json),
         DbcCommand::Encode {
             message,
@@ -183,6 +193,45 @@ fn check(db: &Database) -> ExitCode {
         let _ = writeln!(out, "warning: {}: {w}", db.source);
     }
     ExitCode::SUCCESS
+}
+
+fn check_binding(db: &Database, path: &std::path::Path) -> ExitCode {
+    use crate::codec::{Binding, BindingSpec};
+    let spec = if path.as_os_str() == "builtin" {
+        Ok(BindingSpec::builtin())
+    } else {
+        BindingSpec::from_file(path)
+    };
+    match spec.and_then(|s| Binding::resolve(db, &s)) {
+        Ok(r) => {
+            println!("binding {}: ok", path.display());
+            for p in crate::ports::Port::ALL {
+                match r.handle(p) {
+                    Some(h) => {
+                        let m = &db.messages[h.message];
+                        println!(
+                            "    {:<24} {:?}  {}.{}{}",
+                            p.name(),
+                            p.direction(),
+                            m.name,
+                            m.signals[h.signal].name,
+                            if h.scale == 1.0 {
+                                String::new()
+                            } else {
+                                format!("  x {}", h.scale)
+                            }
+                        );
+                    }
+                    None => println!("    {:<24} {:?}  (not bound)", p.name(), p.direction()),
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
 
 /// A parsed frame: identifier, data, FD flag.
