@@ -40,15 +40,17 @@ def main():
 
     db = cantools.database.load_file(args.dbc)
     print(f"cantools {cantools.__version__}, best of {args.repeat} x {args.number} calls")
-    print(f"{'message':<15} {'decode ns':>10} {'encode ns':>10}")
+    print(f"{'message':<15} {'decode ns':>10} {'decode, no choices':>19} {'encode ns':>10}")
     for name, hexdata, values in FRAMES:
         msg = db.get_message_by_name(name)
         data = bytes.fromhex(hexdata)
         if msg.encode(values) != data:
             raise SystemExit(f"{name}: cantools encodes {msg.encode(values).hex()}, expected {hexdata}")
         dec = min(timeit.repeat(lambda: msg.decode(data), number=args.number, repeat=args.repeat))
+        raw = min(timeit.repeat(lambda: msg.decode(data, decode_choices=False), number=args.number, repeat=args.repeat))
         enc = min(timeit.repeat(lambda: msg.encode(values), number=args.number, repeat=args.repeat))
-        print(f"{name:<15} {dec / args.number * 1e9:>10.0f} {enc / args.number * 1e9:>10.0f}")
+        ns = lambda t: t / args.number * 1e9  # noqa: E731
+        print(f"{name:<15} {ns(dec):>10.0f} {ns(raw):>19.0f} {ns(enc):>10.0f}")
 
 
 if __name__ == "__main__":
