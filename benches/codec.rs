@@ -165,10 +165,24 @@ fn bench(c: &mut Criterion) {
     for (name, hex, values) in FRAMES {
         let m = db.message_by_name(name).unwrap();
         let frame = bytes(hex);
-        // Both codecs agree on these frames before they are timed.
+        // hillsim reproduces the frames exactly (they are what cantools encodes too).
         assert_eq!(hillsim_encode(m, values), frame, "hillsim {name}");
         let (cg_decode, cg_encode) = (codegen_decoder(name), codegen_encoder(name));
-        assert_eq!(cg_encode(values), frame, "dbc-codegen {name}");
+        // dbc-codegen works in f32 and truncates instead of rounding: its frame may be one
+        // step off (BodyMotion: -1.234 m/s becomes raw -1233). Check it is within one step.
+        let theirs = hillsim_decode_all(m, &cg_encode(values));
+        for (i, v) in values.iter().enumerate() {
+            let step = m.signals[i].factor.abs();
+            assert!(
+                (theirs[i] - v).abs() <= step * 1.001,
+                "dbc-codegen {name} signal {i}"
+            );
+        }
+        let sum: f64 = values.iter().sum();
+        assert!(
+            (cg_decode(&frame) - sum).abs() <= 1e-3 * sum.abs().max(1.0),
+            "{name}"
+        );
         let decoded = hillsim_decode_all(m, &frame);
         for (i, v) in values.iter().enumerate() {
             assert!((decoded[i] - v).abs() < 1e-9, "{name} signal {i}");

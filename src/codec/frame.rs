@@ -195,9 +195,15 @@ impl Signal {
             }
             ValueKind::Signed => {
                 let r = round_half_even(raw);
-                let lo = -(1i128 << (self.size - 1));
-                let hi = (1i128 << (self.size - 1)) - 1;
-                ((r as i128).clamp(lo, hi) as i64) as u64
+                // Clamp the low end in f64 (an f64-to-i128 cast is a library call), the high
+                // end as an integer: 2^(size-1) - 1 is not a double for sizes above 54.
+                let half = 1u64 << (self.size - 1);
+                let v = if r.is_nan() {
+                    0
+                } else {
+                    (r.max(-(half as f64)) as i64).min((half - 1) as i64)
+                };
+                v as u64
             }
         }
     }
@@ -454,6 +460,27 @@ impl Message {
 #[cfg(test)]
 mod tests {
     use super::round_half_even;
+
+    #[test]
+    fn saturation_at_every_signed_size_stays_in_range() {
+        let db = crate::codec::load_str(
+            &(1..=64)
+                .map(|n| format!(" SG_ S{n} : 0|{n}@1- (1,0) [0|0] \"\" A\n"))
+                .fold(
+                    "VERSION \"\"\nBU_: A\nBO_ 1 M: 8 A\n".to_string(),
+                    |a, b| a + &b,
+                ),
+            "t.dbc",
+        )
+        .unwrap();
+        for s in &db.messages[0].signals {
+            let (lo, hi) = s.raw_range().unwrap();
+            for (v, want) in [(1e30, hi), (-1e30, lo), (f64::NAN, 0)] {
+                let bits = s.encode_saturating(v);
+                assert_eq!(i128::from(s.raw_int(bits)), want, "{} {v}", s.name);
+            }
+        }
+    }
 
     #[test]
     fn rounding_is_half_to_even_like_python() {
