@@ -116,6 +116,15 @@ fn round_half_even(x: f64) -> f64 {
     }
 }
 
+/// Store the two words of the fast path into a frame of at most 8 bytes.
+#[inline]
+fn write_words(out: &mut [u8], le: u64, be: u64) {
+    let (l, b) = (le.to_le_bytes(), be.to_be_bytes());
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = l[k] | b[k];
+    }
+}
+
 fn in_ranges(ranges: &[(u64, u64)], v: u64) -> bool {
     ranges.iter().any(|&(lo, hi)| lo <= v && v <= hi)
 }
@@ -420,6 +429,19 @@ impl Message {
             });
         }
         let out = &mut out[..self.length];
+        if self.word_only && !self.has_mux && mode == EncodeMode::Saturate {
+            // The runtime's path: no multiplexing, nothing can fail, no `Result` per signal.
+            let (mut le, mut be) = (0u64, 0u64);
+            for (i, s) in self.signals.iter().enumerate() {
+                let bits = match value_of(i) {
+                    Some(v) => s.encode_saturating(v),
+                    None => s.default_bits(),
+                };
+                s.layout.insert_word(&mut le, &mut be, bits);
+            }
+            write_words(out, le, be);
+            return Ok(self.length);
+        }
         out.fill(0);
         let (mut le, mut be) = (0u64, 0u64);
         for (i, s) in self.signals.iter().enumerate() {
@@ -448,10 +470,7 @@ impl Message {
             }
         }
         if self.word_only {
-            let (l, b) = (le.to_le_bytes(), be.to_be_bytes());
-            for (k, o) in out.iter_mut().enumerate() {
-                *o = l[k] | b[k];
-            }
+            write_words(out, le, be);
         }
         Ok(self.length)
     }
