@@ -20,9 +20,16 @@ if [ ! -d ../shared/dbc-corpus/cantools ]; then
     exit 1
 fi
 mkdir -p target
-if [ ! -x "$VENV/bin/python" ]; then
-    python3 -m venv "$VENV"
+if [ -x "$VENV/bin/python" ] || python3 -m venv "$VENV" 2>/dev/null; then
+    PY="$VENV/bin/python"
+else
+    # No venv module (Debian without python3-venv): a per-user install instead.
+    echo "codec-crosscheck: python3 -m venv unavailable, using pip install --user" >&2
+    rm -rf "$VENV"
+    PY=python3
+    PIP_USER_FLAGS="--user --break-system-packages"
 fi
-"$VENV/bin/python" -m pip install --quiet "cantools==$CANTOOLS_VERSION"
-"$VENV/bin/python" scripts/cantools-vectors.py --seed "$SEED" --per-message "$PER_MESSAGE" --out "$OUT"
+# shellcheck disable=SC2086
+"$PY" -m pip install --quiet ${PIP_USER_FLAGS:-} "cantools==$CANTOOLS_VERSION"
+"$PY" scripts/cantools-vectors.py --seed "$SEED" --per-message "$PER_MESSAGE" --out "$OUT"
 HILLSIM_VECTORS="$PWD/$OUT" cargo test --test codec_cantools_vectors -- --nocapture
