@@ -1,6 +1,8 @@
-//! Command-line subcommands of `hillsim`, each a thin layer over the library.
+//! The subcommands of the `hillsim` binary, each a thin layer from arguments to the library.
 //!
-//! Owns argument structures and output formatting of each subcommand. It must not hold logic
-//! the library should own.
+//! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
+//! logic.
 
 pub mod dbc;
+pub mod demo;
+pub mod sim;
