@@ -330,6 +330,16 @@ impl Message {
         data: &[u8],
         mut sink: impl FnMut(usize, u64),
     ) -> Result<(), DecodeError> {
+        self.for_each_active(data, |i, _, bits| sink(i, bits))
+    }
+
+    /// The decoding loop: `f(index, signal, raw bits)` for each signal that takes part.
+    #[inline(always)]
+    fn for_each_active(
+        &self,
+        data: &[u8],
+        mut f: impl FnMut(usize, &Signal, u64),
+    ) -> Result<(), DecodeError> {
         if data.len() < self.length {
             return Err(DecodeError::TooShort {
                 need: self.length,
@@ -337,9 +347,6 @@ impl Message {
             });
         }
         let data = &data[..self.length];
-        if self.has_mux {
-            self.check_multiplexers(data)?;
-        }
         if self.word_only {
             // Classic frames: read the bytes once as two words, then shift and mask.
             let buf: [u8; 8] = match data.try_into() {
@@ -351,16 +358,26 @@ impl Message {
                 }
             };
             let (le, be) = (u64::from_le_bytes(buf), u64::from_be_bytes(buf));
+            if !self.has_mux {
+                for (i, s) in self.signals.iter().enumerate() {
+                    f(i, s, s.layout.extract_word(le, be));
+                }
+                return Ok(());
+            }
+            self.check_multiplexers(data)?;
             for (i, s) in self.signals.iter().enumerate() {
-                if !self.has_mux || self.is_active(i, data) {
-                    sink(i, s.layout.extract_word(le, be));
+                if self.is_active(i, data) {
+                    f(i, s, s.layout.extract_word(le, be));
                 }
             }
-        } else {
-            for (i, s) in self.signals.iter().enumerate() {
-                if s.layout.end_byte <= data.len() && (!self.has_mux || self.is_active(i, data)) {
-                    sink(i, s.bits(data));
-                }
+            return Ok(());
+        }
+        if self.has_mux {
+            self.check_multiplexers(data)?;
+        }
+        for (i, s) in self.signals.iter().enumerate() {
+            if s.layout.end_byte <= data.len() && (!self.has_mux || self.is_active(i, data)) {
+                f(i, s, s.bits(data));
             }
         }
         Ok(())
@@ -370,7 +387,7 @@ impl Message {
     /// part.
     #[inline]
     pub fn decode(&self, data: &[u8], mut sink: impl FnMut(usize, f64)) -> Result<(), DecodeError> {
-        self.decode_bits(data, |i, bits| sink(i, self.signals[i].physical(bits)))
+        self.for_each_active(data, |i, s, bits| sink(i, s.physical(bits)))
     }
 
     /// Bits that signal `i` gets from `value_of` (or its default in saturating mode).
