@@ -123,9 +123,14 @@ fn codegen_encoder(name: &str) -> fn(&[f64]) -> [u8; 8] {
                 .raw()
         },
         "PlantCommand" => |v| {
-            *g::PlantCommand::new(g::PlantCommandCommand::Reset, v[1] as f32)
-                .unwrap()
-                .raw()
+            let command = match v[0] as u8 {
+                0 => g::PlantCommandCommand::None,
+                1 => g::PlantCommandCommand::Reset,
+                2 => g::PlantCommandCommand::Pause,
+                3 => g::PlantCommandCommand::Resume,
+                x => g::PlantCommandCommand::_Other(x),
+            };
+            *g::PlantCommand::new(command, v[1] as f32).unwrap().raw()
         },
         "WheelSpeeds" => |v| {
             *g::WheelSpeeds::new(v[0] as f32, v[1] as f32, v[2] as f32, v[3] as f32)
@@ -138,15 +143,30 @@ fn codegen_encoder(name: &str) -> fn(&[f64]) -> [u8; 8] {
                 .raw()
         },
         "PlantState" => |v| {
+            let phase = match v[0] as u8 {
+                0 => g::PlantStatePhase::Stationary,
+                1 => g::PlantStatePhase::Elastic,
+                2 => g::PlantStatePhase::Rolling,
+                3 => g::PlantStatePhase::Sliding,
+                4 => g::PlantStatePhase::Rollback,
+                x => g::PlantStatePhase::_Other(x),
+            };
+            let mode = match v[1] as u8 {
+                0 => g::PlantStateRearAxleMode::Hold,
+                1 => g::PlantStateRearAxleMode::Roll,
+                2 => g::PlantStateRearAxleMode::Slide,
+                x => g::PlantStateRearAxleMode::_Other(x),
+            };
+            let flag = |x: f64| x != 0.0;
             *g::PlantState::new(
-                g::PlantStatePhase::Rolling,
-                g::PlantStateRearAxleMode::Roll,
+                phase,
+                mode,
                 v[2] as i32,
                 v[3] as i16,
-                g::PlantStateAdhesionExceeded::XTrue,
-                g::PlantStateTorqueTimeout::XFalse,
-                g::PlantStateBrakeTimeout::XTrue,
-                g::PlantStateStuck::XFalse,
+                g::PlantStateAdhesionExceeded::_Other(flag(v[4])),
+                g::PlantStateTorqueTimeout::_Other(flag(v[5])),
+                g::PlantStateBrakeTimeout::_Other(flag(v[6])),
+                g::PlantStateStuck::_Other(flag(v[7])),
             )
             .unwrap()
             .raw()
@@ -167,7 +187,9 @@ fn bench(c: &mut Criterion) {
         let frame = bytes(hex);
         // hillsim reproduces the frames exactly (they are what cantools encodes too).
         assert_eq!(hillsim_encode(m, values), frame, "hillsim {name}");
-        let (cg_decode, cg_encode) = (codegen_decoder(name), codegen_encoder(name));
+        // Opaque function pointers: the optimiser may not fold the generated code into the
+        // timed loop (hillsim's plan is data and cannot be folded either).
+        let (cg_decode, cg_encode) = black_box((codegen_decoder(name), codegen_encoder(name)));
         // dbc-codegen works in f32 and truncates instead of rounding: its frame may be one
         // step off (BodyMotion: -1.234 m/s becomes raw -1233). Check it is within one step.
         let theirs = hillsim_decode_all(m, &cg_encode(values));
