@@ -30,7 +30,7 @@ repo="$PWD"
 
 log() { echo "vcan-test: $*" >&2; }
 
-all_cases=(cycle-times closed-loop malformed-flood link-down sigterm)
+all_cases=(cycle-times closed-loop malformed-flood link-down sigterm hsa-tests)
 cases=("$@")
 [ ${#cases[@]} -gt 0 ] || cases=("${all_cases[@]}")
 for c in "${cases[@]}"; do

@@ -656,12 +656,38 @@ def case_sigterm(c, d, args, db):
                f"{pct(offs, 0.5) * 1e6:.0f} us, max {max(offs) * 1e6:.0f} us")
 
 
+def case_hsa_tests(c, d, args, db):
+    """hillsim test -i vcan0 with three ECUs under test: all verdicts PASS, JUnit well formed."""
+    import xml.etree.ElementTree as ET
+
+    meta = read_meta(d)
+    out = open(os.path.join(d, "stdout"), encoding="utf-8", errors="replace").read()
+    for line in out.splitlines():
+        if line.startswith(("PASS", "FAIL", "  PASS", "  FAIL")) or "scenarios passed" in line:
+            c.info(line)
+    c.ok(meta.get("test_exit") == "0", f"hillsim test exit status {meta.get('test_exit')} (0: all passed)")
+    c.ok("3 of 3 scenarios passed" in out, "3 of 3 scenarios passed")
+    try:
+        root = ET.parse(os.path.join(d, "junit.xml")).getroot()
+    except (OSError, ET.ParseError) as err:
+        c.ok(False, f"junit.xml: {err}")
+        return
+    cases = root.findall(".//testcase")
+    failures = root.findall(".//failure")
+    suites = root.findall(".//testsuite")
+    c.ok(len(suites) == 3 and len(cases) >= 9 and not failures,
+         f"JUnit: {len(suites)} suites, {len(cases)} test cases, {len(failures)} failures")
+    for name in ("hillsim-ecu-safe-step", "python-ecu-slow-ramp"):
+        c.ok(os.path.exists(os.path.join(d, "out", name, "plot.png")), f"{name}: plot.png written")
+
+
 CASES = {
     "cycle-times": case_cycle_times,
     "closed-loop": case_closed_loop,
     "malformed-flood": case_malformed_flood,
     "link-down": case_link_down,
     "sigterm": case_sigterm,
+    "hsa-tests": case_hsa_tests,
 }
 
 

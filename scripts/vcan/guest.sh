@@ -8,7 +8,7 @@
 #
 # HILLSIM: the built `hillsim` binary; PYTHON: an interpreter with python-can and cantools;
 # OUTDIR: where each case writes OUTDIR/<case>/ (must survive the VM: under $VCAN_OUT).
-# Cases (default: all): cycle-times closed-loop malformed-flood link-down sigterm.
+# Cases (default: all): cycle-times closed-loop malformed-flood link-down sigterm hsa-tests.
 # Every process this script starts is tracked by its PID and ended by that PID.
 set -uo pipefail
 
@@ -17,7 +17,7 @@ py="${2:?python}"
 outdir="${3:?outdir}"
 shift 3
 cases=("$@")
-[ ${#cases[@]} -gt 0 ] || cases=(cycle-times closed-loop malformed-flood link-down sigterm)
+[ ${#cases[@]} -gt 0 ] || cases=(cycle-times closed-loop malformed-flood link-down sigterm hsa-tests)
 iface="${HILLSIM_VCAN_IF:-vcan0}"
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(cd "$here/../.." && pwd)"
@@ -175,9 +175,14 @@ case_malformed_flood() {
     echo "t_flood_start=$(now)" >>"$d/meta.env"
     # 10 s at full rate (-g 0): EngineTorque with random payloads (random rolling counters),
     # BrakePressure with every length 0..8, then random extended IDs with random lengths.
-    timeout 4 cangen "$iface" -g 0 -I 100 -L 8 -D r 2>"$d/cangen1.err"
-    timeout 3 cangen "$iface" -g 0 -I 101 -L i -D r 2>"$d/cangen2.err"
-    timeout 3 cangen "$iface" -g 0 -e -I r -L r -D r 2>"$d/cangen3.err"
+    # cangen runs at SCHED_IDLE: on a bench the flood comes from other nodes, not from the
+    # plant's own CPU; here the two share the guest's two vCPUs, and a generator at normal
+    # priority would take the CPU the plant's threads need (the plant runs at SCHED_FIFO,
+    # but under emulation even that cannot win against a busy loop for the vCPUs). At idle
+    # priority it still sends as fast as the machine lets it: every spare cycle.
+    timeout 4 chrt --idle 0 cangen "$iface" -g 0 -I 100 -L 8 -D r 2>"$d/cangen1.err"
+    timeout 3 chrt --idle 0 cangen "$iface" -g 0 -I 101 -L i -D r 2>"$d/cangen2.err"
+    timeout 3 chrt --idle 0 cangen "$iface" -g 0 -e -I r -L r -D r 2>"$d/cangen3.err"
     echo "t_flood_end=$(now)" >>"$d/meta.env"
     sleep 1
     stop_plant "$d"
@@ -234,6 +239,24 @@ case_sigterm() {
     stop_dump
 }
 
+# f. Scripted HIL tests over vcan0 (`hillsim test -i`): a built-in ECU, `hillsim ecu` and the
+# python-can ECU of examples/brake_ecu.py as separate processes, with JUnit and JSON reports.
+case_hsa_tests() {
+    local d rc
+    d=$(new_case hsa-tests)
+    (
+        cd "$repo" || exit 3
+        "$hillsim" test -i "$iface" \
+            scenarios/hsa/paper-slow-ramp.toml \
+            scripts/vcan/scenarios/hillsim-ecu-safe-step.toml \
+            scripts/vcan/scenarios/python-ecu-slow-ramp.toml \
+            --junit "$d/junit.xml" --json "$d/report.json" --out "$d/out" \
+            >"$d/stdout" 2>"$d/stderr"
+    )
+    rc=$?
+    echo "test_exit=$rc" >>"$d/meta.env"
+}
+
 for c in "${cases[@]}"; do
     say "case $c: start"
     case "$c" in
@@ -242,6 +265,7 @@ for c in "${cases[@]}"; do
         malformed-flood) case_malformed_flood ;;
         link-down) case_link_down ;;
         sigterm) case_sigterm ;;
+        hsa-tests) case_hsa_tests ;;
         *) say "unknown case $c"; exit 2 ;;
     esac
     say "case $c: recorded"

@@ -83,9 +83,6 @@ pub fn record_bus(
                 .stdin(Stdio::null())
                 .spawn()
                 .map_err(|e| format!("{where_}: cannot start the ECU `{}`: {e}", argv.join(" ")))?;
-            if let EcuSpec::Command { startup_s, .. } = &ts.ecu {
-                std::thread::sleep(Duration::from_secs_f64(*startup_s));
-            }
             Some(child)
         }
         _ => None,
@@ -97,7 +94,31 @@ pub fn record_bus(
         .build()
         .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
+    let brake_id = bench.binding.handle(crate::ports::Port::BrakePressure).map(|h| bench.db.messages[h.message].id);
+    let startup_s = match &ts.ecu {
+        EcuSpec::Command { startup_s, .. } => Some(*startup_s),
+        EcuSpec::Bus => Some(crate::hsa::scenario::DEFAULT_STARTUP_S),
+        EcuSpec::Builtin { .. } => None,
+    };
     let result = runtime.block_on(async {
+        // An ECU outside hillsim may take a while to start (an interpreter importing its
+        // libraries): the run begins with its first BrakePressure frame, or after `startup_s`
+        // without one (the brake timeout then says so).
+        if let (Some(limit), Some(id)) = (startup_s, brake_id) {
+            let mut watch = open(iface)?;
+            let first = tokio::time::timeout(Duration::from_secs_f64(limit), async {
+                while let Some(f) = watch.recv().await {
+                    if ids::to_codec(f.frame.id()) == id {
+                        return true;
+                    }
+                }
+                false
+            })
+            .await;
+            if !matches!(first, Ok(true)) {
+                tracing::warn!("{where_}: no BrakePressure frame from the ECU under test within {limit} s");
+            }
+        }
         let plant_bus = open(iface)?;
         let engine_bus = open(iface)?;
         let mut monitor = open(iface)?;
