@@ -56,7 +56,12 @@ fn each_message_keeps_its_own_absolute_grid() {
         // Every ideal instant is on the grid, and consecutive ones are a period apart unless
         // periods were skipped (counted).
         // A first transmission more than a period late skips the slots before it (counted).
-        assert_eq!(ideals[0] % period, 0, "{}: first transmission on the grid", m.name);
+        assert_eq!(
+            ideals[0] % period,
+            0,
+            "{}: first transmission on the grid",
+            m.name
+        );
         let mut skipped = ideals[0] / period;
         for w in ideals.windows(2) {
             assert_eq!(w[1] % period, 0);

@@ -94,7 +94,10 @@ pub fn record_bus(
         .build()
         .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
-    let brake_id = bench.binding.handle(crate::ports::Port::BrakePressure).map(|h| bench.db.messages[h.message].id);
+    let brake_id = bench
+        .binding
+        .handle(crate::ports::Port::BrakePressure)
+        .map(|h| bench.db.messages[h.message].id);
     let startup_s = match &ts.ecu {
         EcuSpec::Command { startup_s, .. } => Some(*startup_s),
         EcuSpec::Bus => Some(crate::hsa::scenario::DEFAULT_STARTUP_S),
@@ -116,7 +119,9 @@ pub fn record_bus(
             })
             .await;
             if !matches!(first, Ok(true)) {
-                tracing::warn!("{where_}: no BrakePressure frame from the ECU under test within {limit} s");
+                tracing::warn!(
+                    "{where_}: no BrakePressure frame from the ECU under test within {limit} s"
+                );
             }
         }
         let plant_bus = open(iface)?;

@@ -1,0 +1,139 @@
+//! `hillsim test` end to end in virtual time: the shipped scenarios give their verdicts, the
+//! JUnit file parses with one test case per assertion, a failing assertion exits 1, a bad or
+//! unrunnable scenario exits 2 before anything runs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn hillsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hillsim"))
+}
+
+fn shipped() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/hsa");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn shipped_scenarios_pass_in_virtual_time_with_junit_json_and_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let junit = dir.path().join("junit.xml");
+    let json = dir.path().join("report.json");
+    let out = hillsim()
+        .arg("test")
+        .args(shipped())
+        .args([
+            "--virtual",
+            "--junit",
+            junit.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+        ])
+        .args(["--out", dir.path().join("out").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("6 of 6 scenarios passed"), "{stdout}");
+    assert!(stdout.contains("measured") && stdout.contains("limit"));
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    let doc = roxmltree::Document::parse(&xml).unwrap();
+    let cases = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testcase"))
+        .count();
+    let suites = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("testsuite"))
+        .count();
+    assert_eq!(suites, 6);
+    assert!(cases >= 15, "{cases} test cases");
+    assert_eq!(
+        doc.descendants()
+            .filter(|n| n.has_tag_name("failure"))
+            .count(),
+        0
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(report.to_string().contains("dead-brake-ecu"));
+    assert!(dir.path().join("out/paper-step-4500/plot.png").is_file());
+    assert!(dir.path().join("out/paper-step-4500/trace.csv").is_file());
+}
+
+#[test]
+fn a_failing_assertion_exits_1_and_a_bad_scenario_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(
+        shipped()
+            .into_iter()
+            .find(|p| p.ends_with("paper-step-4500.toml"))
+            .unwrap(),
+    )
+    .unwrap();
+    // The same step under the paper's law, now asserting no roll-back: it must fail.
+    let failing =
+        src.replace(
+            "name = \"paper-step-4500\"",
+            "name = \"expect-no-rollback\"",
+        )
+        .replace(
+            "vehicle = \"../truck-9500.toml\"",
+            &format!(
+                "vehicle = {:?}",
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/truck-9500.toml")
+            ),
+        ) + "\n[[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n";
+    let f = dir.path().join("failing.toml");
+    std::fs::write(&f, failing).unwrap();
+    let out = hillsim()
+        .args(["test", "--virtual", f.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAIL max_rollback_m"));
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "name = \"x\"\nduration_s = -1.0\n").unwrap();
+    let out = hillsim()
+        .args([
+            "test",
+            "--virtual",
+            bad.to_str().unwrap(),
+            f.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bad.toml:"));
+    assert!(
+        !String::from_utf8_lossy(&out.stdout).contains("scenarios passed"),
+        "nothing ran"
+    );
+}
+
+#[test]
+fn bus_only_scenarios_are_refused_in_virtual_time() {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scripts/vcan/scenarios/python-ecu-slow-ramp.toml");
+    let out = hillsim()
+        .args(["test", "--virtual", fixture.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("-i IFACE"));
+}
