@@ -14,9 +14,7 @@ use std::time::Duration;
 use tokio::sync::watch;
 
 use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
-use crate::config::Drive;
 use crate::ecu::task::run_ecu;
-use crate::ecu::{BrakeEcu, EngineEcu};
 use crate::hsa::record::TestRecord;
 use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
 use crate::plant::Plant;
@@ -27,7 +25,7 @@ use super::core::OutputSnapshot;
 use super::faults::FaultInjector;
 use super::ids;
 use super::node::{run_node_filtered, NodeConfig};
-use super::test_record::{message_timings, sample_of, Arrivals};
+use super::test_record::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
 
 fn open(iface: &str) -> Result<SocketCanBus, String> {
     SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
@@ -58,24 +56,8 @@ pub fn record_bus(
 ) -> Result<TestRecord, String> {
     let where_ = ts.path.display().to_string();
     let bench = Bench::builtin(ts.vehicle.clone());
-    let engine = match &ts.drive {
-        Drive::Torque { kind, table } => {
-            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
-                .map_err(|e| format!("{where_}: {e}"))?
-        }
-        Drive::Fuel { .. } => {
-            return Err(format!(
-                "{where_}: [fuel] has no CAN side; a bus run needs a [torque] table"
-            ))
-        }
-    };
-    let builtin = match &ts.ecu {
-        EcuSpec::Builtin { law, hold_factor } => Some(
-            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
-                .map_err(|e| format!("{where_}: {e}"))?,
-        ),
-        _ => None,
-    };
+    let engine = engine_of(ts, &bench)?;
+    let builtin = builtin_brake_of(ts, &bench)?;
     let child = match ts.ecu.command_for(iface) {
         Some(argv) if !argv.is_empty() => {
             let child = Command::new(&argv[0])

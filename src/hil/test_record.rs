@@ -2,11 +2,15 @@
 //! the same way: a sample from a published snapshot, and message timings from the arrival
 //! times seen on the bus.
 //!
-//! Owns those two conversions. It must not run anything.
+//! Owns those conversions, and the ECUs a test scenario's stimulus and built-in law become.
+//! It must not run anything.
 
 use std::collections::BTreeMap;
 
+use crate::config::Drive;
+use crate::ecu::{BrakeEcu, EngineEcu};
 use crate::hsa::record::{Direction, MessageTiming, RecordSample};
+use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
 
 use super::bench::Bench;
 use super::core::OutputSnapshot;
@@ -52,4 +56,31 @@ pub fn message_timings(bench: &Bench, arrivals: &Arrivals) -> Vec<MessageTiming>
             )
         })
         .collect()
+}
+
+/// The scripted engine of `ts` (its torque table); a `[fuel]` stimulus has no CAN side.
+pub fn engine_of(ts: &TestScenario, bench: &Bench) -> Result<EngineEcu, String> {
+    let place = ts.path.display();
+    match &ts.drive {
+        Drive::Torque { kind, table } => {
+            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
+                .map_err(|e| format!("{place}: {e}"))
+        }
+        Drive::Fuel { .. } => Err(format!(
+            "{place}: [fuel] drives the plant's offline engine model, which has no CAN side; \
+             a bus run needs a [torque] table (the engine ECU sends it)"
+        )),
+    }
+}
+
+/// The built-in brake ECU of `ts`, if its ECU under test is built in.
+pub fn builtin_brake_of(ts: &TestScenario, bench: &Bench) -> Result<Option<BrakeEcu>, String> {
+    match &ts.ecu {
+        EcuSpec::Builtin { law, hold_factor } => {
+            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
+                .map(Some)
+                .map_err(|e| format!("{}: {e}", ts.path.display()))
+        }
+        _ => Ok(None),
+    }
 }

@@ -7,10 +7,9 @@
 //! samples every tick, arrival times of every message on the bus, the faults that fired. It
 //! must not judge: `crate::hsa::evaluate` does.
 
-use crate::config::Drive;
-use crate::ecu::{BrakeEcu, Ecu, EngineEcu};
+use crate::ecu::Ecu;
 use crate::hsa::record::TestRecord;
-use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
+use crate::hsa::scenario::TestScenario;
 use crate::plant::Plant;
 use crate::sim::Sample;
 
@@ -18,7 +17,7 @@ use super::bench::Bench;
 use super::faults::FaultInjector;
 use super::ids;
 use super::lockstep::{run_lockstep, LockstepConfig};
-use super::test_record::{message_timings, sample_of, Arrivals};
+use super::test_record::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
 pub fn record_virtual(
@@ -27,30 +26,13 @@ pub fn record_virtual(
 ) -> Result<TestRecord, String> {
     let where_ = ts.path.display();
     let bench = Bench::builtin(ts.vehicle.clone());
-    let engine = match &ts.drive {
-        Drive::Torque { kind, table } => {
-            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
-                .map_err(|e| format!("{where_}: {e}"))?
-        }
-        Drive::Fuel { .. } => {
-            return Err(format!(
-                "{where_}: [fuel] drives the plant's offline engine model, which has no CAN \
-                 side; a bus run needs a [torque] table (the engine ECU sends it)"
-            ))
-        }
-    };
-    let brake = match &ts.ecu {
-        EcuSpec::Builtin { law, hold_factor } => {
-            BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
-                .map_err(|e| format!("{where_}: {e}"))?
-        }
-        other => {
-            return Err(format!(
-                "{where_}: [ecu] kind = \"{}\" is an ECU outside hillsim; in virtual time only \
-                 built-in ECUs run: use -i IFACE",
-                other.kind_name()
-            ))
-        }
+    let engine = engine_of(ts, &bench)?;
+    let Some(brake) = builtin_brake_of(ts, &bench)? else {
+        return Err(format!(
+            "{where_}: [ecu] kind = \"{}\" is an ECU outside hillsim; in virtual time only \
+             built-in ECUs run: use -i IFACE",
+            ts.ecu.kind_name()
+        ));
     };
     let mut injector =
         FaultInjector::new(&bench.db, &ts.faults, ts.seed).map_err(|e| format!("{where_}: {e}"))?;
