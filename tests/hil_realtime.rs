@@ -34,10 +34,7 @@ fn node_publishes_supervises_and_flags_timeouts() {
         let plant = bus.node("plant");
         let mut ecu = bus.node("brake");
         let bench = Bench::builtin(VehicleParams::default());
-        let cfg = NodeConfig {
-            dt: Duration::from_millis(1),
-            rt_priority: None,
-        };
+        let cfg = NodeConfig::with_dt(Duration::from_millis(1));
         let node = tokio::spawn(async move {
             run_node(
                 &bench,

@@ -75,7 +75,10 @@ start_plant() {
     if [ -n "$prio" ]; then
         set -- --rt-priority "$prio" "$@"
     fi
-    "$hillsim" run -i "$iface" --log "$d/plant.log" "$@" >"$d/plant.stdout" 2>"$d/plant.stderr" &
+    # No spin before each tick: under emulation a spinning thread only takes the vCPU from
+    # the plant's other threads. PLANT_LOG (default DIR/plant.log) is where --log writes.
+    "$hillsim" run -i "$iface" --spin-us 0 --log "${PLANT_LOG:-$d/plant.log}" "$@" \
+        >"$d/plant.stdout" 2>"$d/plant.stderr" &
     plant_pid=$!
     echo "plant_pid=$plant_pid" >>"$d/meta.env"
     local t0
@@ -158,7 +161,10 @@ case_closed_loop() {
 case_malformed_flood() {
     local d f
     d=$(new_case malformed-flood)
-    start_plant "$d"
+    # The plant's log of the flood goes to the guest's memory as well: writing 50,000 lines
+    # to the shared folder under emulation would take the vCPUs the plant needs to keep its
+    # cycle. It is moved to DIR afterwards.
+    PLANT_LOG="$scratch/plant.log" start_plant "$d"
     # The reference recording goes to the guest's memory (it is large), the plant's own
     # frames and the counts to $d afterwards.
     start_dump "$scratch/flood.log"
@@ -176,10 +182,8 @@ case_malformed_flood() {
     # 10 s at full rate (-g 0): EngineTorque with random payloads (random rolling counters),
     # BrakePressure with every length 0..8, then random extended IDs with random lengths.
     # cangen runs at SCHED_IDLE: on a bench the flood comes from other nodes, not from the
-    # plant's own CPU; here the two share the guest's two vCPUs, and a generator at normal
-    # priority would take the CPU the plant's threads need (the plant runs at SCHED_FIFO,
-    # but under emulation even that cannot win against a busy loop for the vCPUs). At idle
-    # priority it still sends as fast as the machine lets it: every spare cycle.
+    # plant's own CPU; here the two share the guest's two emulated vCPUs. At idle priority it
+    # still sends as fast as the machine lets it, with every cycle the plant leaves.
     timeout 4 chrt --idle 0 cangen "$iface" -g 0 -I 100 -L 8 -D r 2>"$d/cangen1.err"
     timeout 3 chrt --idle 0 cangen "$iface" -g 0 -I 101 -L i -D r 2>"$d/cangen2.err"
     timeout 3 chrt --idle 0 cangen "$iface" -g 0 -e -I r -L r -D r 2>"$d/cangen3.err"
@@ -198,6 +202,7 @@ case_malformed_flood() {
     awk '$3 ~ /^101#/' "$scratch/flood.log" >"$d/candump-0x101.log"
     grep -c . "$scratch/flood.log" >"$d/candump-lines.txt"
     cp "$scratch/flood.log.err" "$d/candump.log.err"
+    mv "$scratch/plant.log" "$d/plant.log" 2>/dev/null
     rm -f "$scratch/flood.log"
 }
 

@@ -288,10 +288,7 @@ fn run_real_time(
             ));
             let b = tokio::spawn(run_ecu(brake, bus.node("brake"), stopped(stop_rx.clone())));
             let stop = tokio::time::sleep(Duration::from_secs_f64(duration));
-            let cfg = NodeConfig {
-                dt: Duration::from_secs_f64(DT),
-                rt_priority: None,
-            };
+            let cfg = NodeConfig::with_dt(Duration::from_secs_f64(DT));
             let outcome = run_node(bench, plant, cfg, Some(log), Some(snap_tx), stop).await;
             let _ = stop_tx.send(true);
             let _ = e.await;

@@ -62,6 +62,10 @@ pub struct RunArgs {
     /// Stop after this many seconds (default: run until Ctrl-C or SIGTERM).
     #[arg(long)]
     pub duration: Option<f64>,
+    /// Spin this many microseconds before each tick's deadline instead of sleeping (lower
+    /// lateness, more CPU; 0 on a shared or emulated machine).
+    #[arg(long, default_value_t = 100)]
+    pub spin_us: u64,
     /// Open the interface for CAN FD frames.
     #[arg(long)]
     pub fd: bool,
@@ -168,6 +172,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
     let cfg = NodeConfig {
         dt: Duration::from_secs_f64(args.dt),
         rt_priority: args.rt_priority,
+        spin: Duration::from_micros(args.spin_us),
     };
     let outcome = run_node(
         &bench,

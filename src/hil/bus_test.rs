@@ -143,10 +143,7 @@ pub fn record_bus(
             None => None,
         };
         let engine_task = tokio::spawn(run_ecu(engine, engine_bus, stopped(stop_rx.clone())));
-        let cfg = NodeConfig {
-            dt: Duration::from_secs_f64(ts.dt_s),
-            rt_priority: None,
-        };
+        let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
         let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
         let outcome = run_node_filtered(
             &bench,

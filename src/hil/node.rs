@@ -37,6 +37,20 @@ pub struct NodeConfig {
     pub dt: Duration,
     /// SCHED_FIFO priority for the physics thread (`--rt-priority`).
     pub rt_priority: Option<i32>,
+    /// How long before each deadline the physics thread stops sleeping and spins
+    /// (`--spin-us`; `crate::rt::LoopConfig::spin`).
+    pub spin: Duration,
+}
+
+impl NodeConfig {
+    /// Ticks of `dt`, normal priority, the loop's default spin.
+    pub fn with_dt(dt: Duration) -> Self {
+        NodeConfig {
+            dt,
+            rt_priority: None,
+            spin: LoopConfig::default().spin,
+        }
+    }
 }
 
 /// What a finished real-time run reports.
