@@ -657,7 +657,7 @@ def case_sigterm(c, d, args, db):
 
 
 def case_hsa_tests(c, d, args, db):
-    """hillsim test -i vcan0 with three ECUs under test: all verdicts PASS, JUnit well formed."""
+    """hillsim test -i vcan0: shipped scenarios and two outside ECUs: all PASS, JUnit well formed."""
     import xml.etree.ElementTree as ET
 
     meta = read_meta(d)
@@ -666,7 +666,7 @@ def case_hsa_tests(c, d, args, db):
         if line.startswith(("PASS", "FAIL", "  PASS", "  FAIL")) or "scenarios passed" in line:
             c.info(line)
     c.ok(meta.get("test_exit") == "0", f"hillsim test exit status {meta.get('test_exit')} (0: all passed)")
-    c.ok("3 of 3 scenarios passed" in out, "3 of 3 scenarios passed")
+    c.ok("7 of 7 scenarios passed" in out, "7 of 7 scenarios passed")
     try:
         root = ET.parse(os.path.join(d, "junit.xml")).getroot()
     except (OSError, ET.ParseError) as err:
@@ -675,7 +675,7 @@ def case_hsa_tests(c, d, args, db):
     cases = root.findall(".//testcase")
     failures = root.findall(".//failure")
     suites = root.findall(".//testsuite")
-    c.ok(len(suites) == 3 and len(cases) >= 9 and not failures,
+    c.ok(len(suites) == 7 and len(cases) >= 17 and not failures,
          f"JUnit: {len(suites)} suites, {len(cases)} test cases, {len(failures)} failures")
     for name in ("hillsim-ecu-safe-step", "python-ecu-slow-ramp"):
         c.ok(os.path.exists(os.path.join(d, "out", name, "plot.png")), f"{name}: plot.png written")

@@ -244,8 +244,10 @@ case_sigterm() {
     stop_dump
 }
 
-# f. Scripted HIL tests over vcan0 (`hillsim test -i`): a built-in ECU, `hillsim ecu` and the
-# python-can ECU of examples/brake_ecu.py as separate processes, with JUnit and JSON reports.
+# f. Scripted HIL tests over vcan0 (`hillsim test -i`): the shipped scenarios with built-in
+# ECUs and faults (all but engine-torque-drop-20pct, whose cycle-time assertion (10 %) judges
+# bus timing, which the emulated guest cannot give), and `hillsim ecu` and the python-can ECU
+# of examples/brake_ecu.py as separate processes; JUnit and JSON reports.
 case_hsa_tests() {
     local d rc
     d=$(new_case hsa-tests)
@@ -253,6 +255,10 @@ case_hsa_tests() {
         cd "$repo" || exit 3
         "$hillsim" test -i "$iface" \
             scenarios/hsa/paper-slow-ramp.toml \
+            scenarios/hsa/paper-step-4500.toml \
+            scenarios/hsa/safe-step-4500.toml \
+            scenarios/hsa/dead-brake-ecu.toml \
+            scenarios/hsa/frozen-brake-pressure.toml \
             scripts/vcan/scenarios/hillsim-ecu-safe-step.toml \
             scripts/vcan/scenarios/python-ecu-slow-ramp.toml \
             --junit "$d/junit.xml" --json "$d/report.json" --out "$d/out" \
