@@ -48,17 +48,36 @@ pub fn drive_inertia(p: &VehicleParams, c_l: f64) -> f64 {
 /// the drive wheels (`c_l` = 1 only with the clutch locked, D3) and the rear axle (`c_r` = 1
 /// only in ROLL).
 pub fn delta(p: &VehicleParams, r_kw: f64, c_l: f64, c_r: f64) -> f64 {
-    1.0 + drive_inertia(p, c_l) / (p.m_a * r_kw * p.r_dw) + c_r * p.j_kh / (p.m_a * p.r_dh * p.r_dh)
+    delta_with(p, drive_inertia(p, c_l), r_kw, rear_delta(p, c_r))
+}
+
+/// `delta` from the drive-wheel inertia `j_w` and the rear axle's term [`rear_delta`]
+/// (precomputed per vehicle by the plant; the same numbers as [`delta`]).
+pub fn delta_with(p: &VehicleParams, j_w: f64, r_kw: f64, rear: f64) -> f64 {
+    1.0 + j_w / (p.m_a * r_kw * p.r_dw) + rear
+}
+
+/// The rear axle's term of `delta`, `c_r J_kh / (m_a r_dh^2)` (P7).
+pub fn rear_delta(p: &VehicleParams, c_r: f64) -> f64 {
+    c_r * p.j_kh / (p.m_a * p.r_dh * p.r_dh)
 }
 
 /// Kinetic energy of body and rotating parts at speed `v` [J] (SPEC section 8): the body,
 /// the drive line turning at `v / r_kw`, and the rear axle when it rolls (`c_r` = 1).
 pub fn kinetic_energy(p: &VehicleParams, v: f64, r_kw: f64, c_l: f64, c_r: f64) -> f64 {
+    kinetic_energy_with(p, v, r_kw, drive_inertia(p, c_l), c_r)
+}
+
+/// [`kinetic_energy`] with the drive-wheel inertia `j_w` given (the same numbers).
+pub fn kinetic_energy_with(p: &VehicleParams, v: f64, r_kw: f64, j_w: f64, c_r: f64) -> f64 {
     let w_front = v / r_kw;
+    let body_and_front = 0.5 * p.m_a * v * v + 0.5 * j_w * w_front * w_front;
+    if c_r == 0.0 {
+        // The rear term is an exact 0 here.
+        return body_and_front;
+    }
     let w_rear = v / p.r_dh;
-    0.5 * p.m_a * v * v
-        + 0.5 * drive_inertia(p, c_l) * w_front * w_front
-        + 0.5 * c_r * p.j_kh * w_rear * w_rear
+    body_and_front + 0.5 * c_r * p.j_kh * w_rear * w_rear
 }
 
 #[cfg(test)]

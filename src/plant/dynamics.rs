@@ -3,7 +3,12 @@
 //! Owns the integrated state vector, the right-hand side under a frozen context (rear mode,
 //! direction of motion, stuck flag, drive source, rolling radius: all held constant inside a
 //! step, D9) and one RK4 step. It must not decide events or transitions: `plant::Plant` does
-//! that, and localises events by calling [`rk4`] over shorter intervals.
+//! that, and localises events by calling [`rk4_motion`] over shorter intervals.
+//!
+//! The RK4 works on scalars: the energy integrals of SPEC section 8 never feed back into the
+//! motion, so the stages advance only `x`, `v` and `omega_e`, and the energy rates are summed
+//! with the RK4 weights at the end ([`rk4`]) or not at all ([`rk4_motion`], for event
+//! localisation, which reads only the motion).
 
 use nalgebra::SVector;
 
@@ -45,7 +50,8 @@ pub enum TorqueSource {
     Engine { h: f64, clutch: Clutch },
 }
 
-/// Everything held constant over one (sub-)step (D9).
+/// Everything held constant over one (sub-)step (D9), with the constants of its right-hand
+/// side precomputed (by `plant::Plant`) so that the RK4 stages do no division.
 #[derive(Debug, Clone, Copy)]
 pub struct Frozen {
     /// Rear axle mode.
@@ -76,41 +82,35 @@ pub struct Frozen {
     pub j_w: f64,
     /// Grade force `G_a sin(alpha)` [N].
     pub grade: f64,
-}
-
-/// Per-interval constants of the right-hand side, precomputed once so that the four RK4
-/// stages do no division.
-#[derive(Debug, Clone, Copy)]
-pub struct Coefficients {
-    inv_r_kw: f64,
-    inv_r_dw: f64,
-    inv_dm: f64,
-    inv_j_e: f64,
+    /// `1 / r_kw`.
+    pub inv_r_kw: f64,
+    /// `1 / r_dw`.
+    pub inv_r_dw: f64,
+    /// `1 / (delta m_a)`.
+    pub inv_dm: f64,
+    /// `1 / J_e`.
+    pub inv_j_e: f64,
     /// `r_dw - r_kw`.
-    creep: f64,
-    /// `F_h` in ROLL and SLIDE (independent of the state).
-    rear_const: f64,
+    pub creep: f64,
+    /// `F_h` in ROLL and SLIDE (independent of the state): eqs. 29, 27 (P6).
+    pub rear_const: f64,
     /// `s M_fw0`.
-    s_m_fw0: f64,
+    pub s_m_fw0: f64,
 }
 
-impl Frozen {
-    /// The constants of this interval's right-hand side.
-    pub fn coefficients(&self, p: &VehicleParams) -> Coefficients {
-        let rear_const = match self.mode {
-            RearMode::Hold => 0.0,
-            RearMode::Roll => -self.s * (self.m_tb + self.m_fh0) / p.r_dh,
-            RearMode::Slide => -self.s * p.phi * self.r_zh,
-        };
-        Coefficients {
-            inv_r_kw: 1.0 / self.r_kw,
-            inv_r_dw: 1.0 / p.r_dw,
-            inv_dm: 1.0 / (self.delta * p.m_a),
-            inv_j_e: 1.0 / p.j_e,
-            creep: p.r_dw - self.r_kw,
-            rear_const,
-            s_m_fw0: self.s * self.m_fw0,
-        }
+/// `F_h` in ROLL (eqs. 29, 30) and SLIDE (eqs. 27, 28, P6); 0 in HOLD, where it is the spring.
+pub fn rear_constant(
+    p: &VehicleParams,
+    mode: RearMode,
+    s: f64,
+    m_tb: f64,
+    m_fh0: f64,
+    r_zh: f64,
+) -> f64 {
+    match mode {
+        RearMode::Hold => 0.0,
+        RearMode::Roll => -s * (m_tb + m_fh0) / p.r_dh,
+        RearMode::Slide => -s * p.phi * r_zh,
     }
 }
 
@@ -130,21 +130,21 @@ pub struct Aux {
 }
 
 /// Rear axle force by mode (SPEC section 4).
+#[inline]
 pub fn rear_force(p: &VehicleParams, f: &Frozen, x: f64, v: f64) -> f64 {
     match f.mode {
         RearMode::Hold => p.c_t * (f.x_a - x) - p.k_t * v,
-        RearMode::Roll => -f.s * (f.m_tb + f.m_fh0) / p.r_dh,
-        RearMode::Slide => -f.s * p.phi * f.r_zh,
+        RearMode::Roll | RearMode::Slide => f.rear_const,
     }
 }
 
 #[inline]
-/// Wheel, clutch and engine torques from `source` for the state `y` at plant time `t`.
-pub fn torques(p: &VehicleParams, source: TorqueSource, y: &State, t: f64) -> (f64, f64, f64) {
+/// Wheel, clutch and engine torques from `source` at engine speed `we` and plant time `t`.
+pub fn torques(p: &VehicleParams, source: TorqueSource, we: f64, t: f64) -> (f64, f64, f64) {
     match source {
         TorqueSource::Held(m_k) => (m_k, 0.0, 0.0),
         TorqueSource::Engine { h, clutch } => {
-            let m_e = engine_torque(h, rpm(y[WE]));
+            let m_e = engine_torque(h, rpm(we));
             match clutch {
                 Clutch::Locked => (wheel_torque(p, m_e), m_e, m_e),
                 Clutch::Slipping { slip_sign } => {
@@ -156,65 +156,153 @@ pub fn torques(p: &VehicleParams, source: TorqueSource, y: &State, t: f64) -> (f
     }
 }
 
-/// The right-hand side `dy/dt` at `tau` into the interval, with the auxiliary quantities.
-pub fn rhs(p: &VehicleParams, f: &Frozen, y: &State, tau: f64) -> (State, Aux) {
-    rhs_with(p, f, &f.coefficients(p), y, tau)
+/// The motion the right-hand side reads: `x`, `v` and `omega_e`.
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    x: f64,
+    v: f64,
+    we: f64,
 }
 
-fn rhs_with(p: &VehicleParams, f: &Frozen, c: &Coefficients, y: &State, tau: f64) -> (State, Aux) {
-    let (m_k, t_c, m_e) = torques(p, f.torque, y, f.t0 + tau);
-    let v = if f.stuck { 0.0 } else { y[V] };
-    let f_h = match f.mode {
-        RearMode::Hold => p.c_t * (f.x_a - y[X]) - p.k_t * v,
-        RearMode::Roll | RearMode::Slide => c.rear_const,
-    };
+impl Motion {
+    fn of(y: &State) -> Self {
+        Motion {
+            x: y[X],
+            v: y[V],
+            we: y[WE],
+        }
+    }
+
+    /// `y + k h` on the motion (an RK4 stage's argument).
+    #[inline(always)]
+    fn advanced(self, k: &Rates, h: f64) -> Self {
+        Motion {
+            x: self.x + k.x * h,
+            v: self.v + k.v * h,
+            we: self.we + k.we * h,
+        }
+    }
+}
+
+/// `dy/dt` of one stage: motion and the energy-ledger rates of SPEC section 8.
+#[derive(Debug, Clone, Copy)]
+struct Rates {
+    x: f64,
+    v: f64,
+    we: f64,
+    e_in: f64,
+    e_abs: f64,
+    e_rr: f64,
+    e_slip: f64,
+    e_rear: f64,
+    e_damp: f64,
+}
+
+/// Forces and acceleration at motion (`x`, `v`, `we`) at plant time `t` (SPEC section 4).
+#[inline(always)]
+pub fn forces(p: &VehicleParams, f: &Frozen, x: f64, v: f64, we: f64, t: f64) -> Aux {
+    let (m_k, t_c, m_e) = torques(p, f.torque, we, t);
+    let v = if f.stuck { 0.0 } else { v };
+    let f_h = rear_force(p, f, x, v);
     // Equation of motion (SPEC section 4, eq. 31 with P7).
     let accel = if f.stuck {
         0.0
     } else {
-        ((m_k - c.s_m_fw0) * c.inv_r_dw - f.grade + f_h) * c.inv_dm
+        ((m_k - f.s_m_fw0) * f.inv_r_dw - f.grade + f_h) * f.inv_dm
     };
-    let w_kw = v * c.inv_r_kw;
-    let mut dy = State::zeros();
-    dy[X] = v;
-    dy[V] = accel;
-    dy[WE] = match f.torque {
+    Aux {
+        m_k,
+        t_c,
+        m_e,
+        f_h,
+        accel,
+    }
+}
+
+#[inline(always)]
+fn rates(p: &VehicleParams, f: &Frozen, m: Motion, tau: f64) -> Rates {
+    let a = forces(p, f, m.x, m.v, m.we, f.t0 + tau);
+    let v = if f.stuck { 0.0 } else { m.v };
+    let w_kw = v * f.inv_r_kw;
+    let we = match f.torque {
         TorqueSource::Held(_) => 0.0,
         TorqueSource::Engine {
             clutch: Clutch::Locked,
             ..
-        } => p.u_tr * accel * c.inv_r_kw,
-        TorqueSource::Engine { .. } => (m_e - t_c) * c.inv_j_e,
+        } => p.u_tr * a.accel * f.inv_r_kw,
+        TorqueSource::Engine { .. } => (a.m_e - a.t_c) * f.inv_j_e,
     };
     // Energy ledger rates (SPEC section 8).
-    let p_in = m_k * w_kw;
-    dy[E_IN] = p_in;
-    dy[E_ABS] = p_in.abs();
-    dy[E_RR] = f.m_fw0 * w_kw.abs();
-    let f_x = (m_k - c.s_m_fw0 - f.j_w * accel * c.inv_r_kw) * c.inv_r_dw;
-    dy[E_SLIP] = f_x * c.creep * w_kw;
-    match f.mode {
-        RearMode::Hold => dy[E_DAMP] = p.k_t * v * v,
-        RearMode::Roll | RearMode::Slide => dy[E_REAR] = -f_h * v,
+    let p_in = a.m_k * w_kw;
+    let f_x = (a.m_k - f.s_m_fw0 - f.j_w * a.accel * f.inv_r_kw) * f.inv_r_dw;
+    let (e_rear, e_damp) = match f.mode {
+        RearMode::Hold => (0.0, p.k_t * v * v),
+        RearMode::Roll | RearMode::Slide => (-a.f_h * v, 0.0),
+    };
+    Rates {
+        x: v,
+        v: a.accel,
+        we,
+        e_in: p_in,
+        e_abs: p_in.abs(),
+        e_rr: f.m_fw0 * w_kw.abs(),
+        e_slip: f_x * f.creep * w_kw,
+        e_rear,
+        e_damp,
     }
-    (
-        dy,
-        Aux {
-            m_k,
-            t_c,
-            m_e,
-            f_h,
-            accel,
-        },
-    )
 }
 
-/// One classical RK4 step of length `h` from `y` (D9).
+/// The four stage rates of one classical RK4 step of length `h` (D9).
+#[inline(always)]
+fn stages(p: &VehicleParams, f: &Frozen, m: Motion, h: f64) -> [Rates; 4] {
+    let half = 0.5 * h;
+    let k1 = rates(p, f, m, 0.0);
+    let k2 = rates(p, f, m.advanced(&k1, half), half);
+    // With a held torque outside HOLD nothing in the rates depends on x or omega_e, and the
+    // acceleration is constant, so the third stage's argument has the second's speed: the
+    // stage rates are the same numbers.
+    let k3 = if matches!(f.torque, TorqueSource::Held(_)) && f.mode != RearMode::Hold {
+        k2
+    } else {
+        rates(p, f, m.advanced(&k2, half), half)
+    };
+    let k4 = rates(p, f, m.advanced(&k3, h), h);
+    [k1, k2, k3, k4]
+}
+
+/// `y + (k1 + 2 k2 + 2 k3 + k4) h / 6` for one component.
+#[inline(always)]
+fn combine(y: f64, k: [f64; 4], w: f64) -> f64 {
+    y + (k[0] + (k[1] + k[2]) * 2.0 + k[3]) * w
+}
+
+/// One classical RK4 step of length `h` from `y` (D9), energy integrals included.
 pub fn rk4(p: &VehicleParams, f: &Frozen, y: &State, h: f64) -> State {
-    let c = f.coefficients(p);
-    let (k1, _) = rhs_with(p, f, &c, y, 0.0);
-    let (k2, _) = rhs_with(p, f, &c, &(y + k1 * (0.5 * h)), 0.5 * h);
-    let (k3, _) = rhs_with(p, f, &c, &(y + k2 * (0.5 * h)), 0.5 * h);
-    let (k4, _) = rhs_with(p, f, &c, &(y + k3 * h), h);
-    y + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    let k = stages(p, f, Motion::of(y), h);
+    let w = h / 6.0;
+    let c = |y: f64, g: fn(&Rates) -> f64| combine(y, [g(&k[0]), g(&k[1]), g(&k[2]), g(&k[3])], w);
+    let mut out = *y;
+    out[X] = c(y[X], |r| r.x);
+    out[V] = c(y[V], |r| r.v);
+    if !matches!(f.torque, TorqueSource::Held(_)) {
+        out[WE] = c(y[WE], |r| r.we);
+    }
+    out[E_IN] = c(y[E_IN], |r| r.e_in);
+    out[E_ABS] = c(y[E_ABS], |r| r.e_abs);
+    out[E_RR] = c(y[E_RR], |r| r.e_rr);
+    out[E_SLIP] = c(y[E_SLIP], |r| r.e_slip);
+    out[E_REAR] = c(y[E_REAR], |r| r.e_rear);
+    out[E_DAMP] = c(y[E_DAMP], |r| r.e_damp);
+    out
+}
+
+/// The motion (`x`, `v`) after one RK4 step of length `h` from `y`: the same numbers as
+/// [`rk4`], without the energy integrals (event localisation reads only these).
+pub fn rk4_motion(p: &VehicleParams, f: &Frozen, y: &State, h: f64) -> (f64, f64) {
+    let k = stages(p, f, Motion::of(y), h);
+    let w = h / 6.0;
+    (
+        combine(y[X], [k[0].x, k[1].x, k[2].x, k[3].x], w),
+        combine(y[V], [k[0].v, k[1].v, k[2].v, k[3].v], w),
+    )
 }

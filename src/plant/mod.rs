@@ -4,6 +4,7 @@
 //! of I/O, clocks, files or CAN: callers hand it inputs and a `dt`, and read its outputs.
 
 pub mod brake;
+pub mod coefficients;
 pub mod drivetrain;
 pub mod dynamics;
 pub mod energy;

@@ -7,8 +7,11 @@
 //! `dt`, and read [`Outputs`], the [`EnergyLedger`] and the step's events.
 
 use super::brake::Brake;
-use super::drivetrain::{delta, drive_inertia, kinetic_energy, rolling_radius, wheel_torque};
-use super::dynamics::{self, rear_force, rhs, rk4, Frozen, State, TorqueSource, V, WE, X};
+use super::coefficients::{DriveLineMemo, VehicleConstants};
+use super::drivetrain::{kinetic_energy_with, rolling_radius, wheel_torque};
+use super::dynamics::{
+    self, forces, rear_constant, rear_force, rk4, rk4_motion, Frozen, State, TorqueSource, V, WE, X,
+};
 use super::energy::{self, Bookings, EnergyLedger, Integrated, Reference};
 use super::engine::{
     clutch_capacity, omega_from_rpm, rpm, set_speed, Clutch, LOCK_SLIP, STALL_RPM,
@@ -40,6 +43,8 @@ enum Sink {
 #[derive(Debug, Clone)]
 pub struct Plant {
     p: VehicleParams,
+    k: VehicleConstants,
+    line: DriveLineMemo,
     sin_a: f64,
     cos_a: f64,
     grade: f64,
@@ -77,6 +82,8 @@ impl Plant {
         let e = p.static_deformation();
         let loads = axle_loads(&p, sin_a, cos_a, e, 0.0);
         let mut plant = Plant {
+            k: VehicleConstants::new(&p),
+            line: DriveLineMemo::new(),
             sin_a,
             cos_a,
             grade,
@@ -286,27 +293,44 @@ impl Plant {
     }
 
     fn frozen(&self) -> Frozen {
-        let c_l = self.c_l();
+        self.frozen_for(self.torque, self.c_l())
+    }
+
+    /// The frozen context with drive source `torque` and clutch switch `c_l` (D3).
+    fn frozen_for(&self, torque: TorqueSource, c_l: f64) -> Frozen {
+        let (p, k) = (&self.p, &self.k);
+        let line = self
+            .line
+            .get(p, k, self.r_kw, c_l > 0.0, self.mode == RearMode::Roll);
+        let s = self.s();
+        let m_tb = self.brake.torque();
         Frozen {
             mode: self.mode,
-            s: self.s(),
+            s,
             stuck: self.stuck,
-            torque: self.torque,
+            torque,
             t0: self.t,
-            m_tb: self.brake.torque(),
+            m_tb,
             x_a: self.x_a,
             m_fw0: self.m_fw0,
             m_fh0: self.m_fh0,
             r_zh: self.loads.rear,
             r_kw: self.r_kw,
-            delta: delta(&self.p, self.r_kw, c_l, self.c_r()),
-            j_w: drive_inertia(&self.p, c_l),
+            delta: line.delta,
+            j_w: line.j_w,
             grade: self.grade,
+            inv_r_kw: line.inv_r_kw,
+            inv_r_dw: k.inv_r_dw,
+            inv_dm: line.inv_dm,
+            inv_j_e: k.inv_j_e,
+            creep: line.creep,
+            rear_const: rear_constant(p, self.mode, s, m_tb, self.m_fh0, self.loads.rear),
+            s_m_fw0: s * self.m_fw0,
         }
     }
 
     fn wheel_torque_now(&self) -> f64 {
-        dynamics::torques(&self.p, self.torque, &self.y, self.t).0
+        dynamics::torques(&self.p, self.torque, self.y[WE], self.t).0
     }
 
     /// Sets the rolling radius for the coming interval from the present torque (eq. 33, D2)
@@ -331,8 +355,9 @@ impl Plant {
         } else {
             0.0
         };
+        let j_w = self.k.j_w[usize::from(self.c_l() > 0.0)];
         Reference {
-            ke: kinetic_energy(&self.p, self.y[V], self.r_kw, self.c_l(), self.c_r()),
+            ke: kinetic_energy_with(&self.p, self.y[V], self.r_kw, j_w, self.c_r()),
             u,
             x: self.y[X],
         }
@@ -546,12 +571,12 @@ impl Plant {
             }
             let hold_limit = self.f_hold();
             let p = &self.p;
-            let crosses_zero = |y: &State| f.s * y[V] < 0.0;
-            let beyond_hold = |y: &State| {
-                f.mode == RearMode::Hold && rear_force(p, &f, y[X], y[V]).abs() > hold_limit
+            let crosses_zero = |_x: f64, v: f64| f.s * v < 0.0;
+            let beyond_hold = |x: f64, v: f64| {
+                f.mode == RearMode::Hold && rear_force(p, &f, x, v).abs() > hold_limit
             };
-            let zero = crosses_zero(&y1);
-            let hold = beyond_hold(&y1);
+            let zero = crosses_zero(y1[X], y1[V]);
+            let hold = beyond_hold(y1[X], y1[V]);
             if !zero && !hold {
                 self.y = y1;
                 self.t += rem;
@@ -584,11 +609,12 @@ impl Plant {
 
     /// The time inside `[0, h]` at which `outside` first holds, by bisection on RK4 steps from
     /// `y0`; returns the last time known to be inside.
-    fn locate(&self, f: &Frozen, y0: &State, h: f64, outside: impl Fn(&State) -> bool) -> f64 {
+    fn locate(&self, f: &Frozen, y0: &State, h: f64, outside: impl Fn(f64, f64) -> bool) -> f64 {
         let (mut lo, mut hi) = (0.0, h);
         for _ in 0..BISECTIONS {
             let mid = 0.5 * (lo + hi);
-            if outside(&rk4(&self.p, f, y0, mid)) {
+            let (x, v) = rk4_motion(&self.p, f, y0, mid);
+            if outside(x, v) {
                 hi = mid;
             } else {
                 lo = mid;
@@ -651,16 +677,13 @@ impl Plant {
 
     /// Torque a locked clutch must carry now: `M_e - J_e u dv/dt / r_kw`.
     fn locked_clutch_torque(&self, h: f64) -> f64 {
-        let mut f = self.frozen();
-        f.torque = TorqueSource::Engine {
+        let torque = TorqueSource::Engine {
             h,
             clutch: Clutch::Locked,
         };
-        f.delta = delta(&self.p, self.r_kw, 1.0, self.c_r());
-        f.j_w = drive_inertia(&self.p, 1.0);
-        let mut y = self.y;
-        y[WE] = self.p.u_tr * self.y[V] / self.r_kw;
-        let (_, aux) = rhs(&self.p, &f, &y, 0.0);
+        let f = self.frozen_for(torque, 1.0);
+        let we = self.p.u_tr * self.y[V] / self.r_kw;
+        let aux = forces(&self.p, &f, self.y[X], self.y[V], we, f.t0);
         aux.m_e - self.p.j_e * self.p.u_tr * aux.accel / self.r_kw
     }
 
@@ -668,7 +691,7 @@ impl Plant {
 
     fn update_outputs(&mut self) {
         let f = self.frozen();
-        let (_, aux) = rhs(&self.p, &f, &self.y, 0.0);
+        let aux = forces(&self.p, &f, self.y[X], self.y[V], self.y[WE], f.t0);
         let (x, v) = (self.y[X], self.y[V]);
         let m_tb = self.brake.torque();
         let f_h = if self.stuck && self.mode != RearMode::Hold {
