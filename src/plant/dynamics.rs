@@ -50,9 +50,15 @@ pub enum TorqueSource {
     Engine { h: f64, clutch: Clutch },
 }
 
+impl Default for TorqueSource {
+    fn default() -> Self {
+        TorqueSource::Held(0.0)
+    }
+}
+
 /// Everything held constant over one (sub-)step (D9), with the constants of its right-hand
 /// side precomputed (by `plant::Plant`) so that the RK4 stages do no division.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct Frozen {
     /// Rear axle mode.
     pub mode: RearMode,
@@ -64,18 +70,10 @@ pub struct Frozen {
     pub torque: TorqueSource,
     /// Plant time at the start of the interval [s] (clutch ramp).
     pub t0: f64,
-    /// Rear brake torque capacity `M_tb` [N m].
-    pub m_tb: f64,
     /// HOLD anchor `x_a` [m].
     pub x_a: f64,
     /// Front rolling-resistance moment `M_fw0` [N m].
     pub m_fw0: f64,
-    /// Rear rolling-resistance moment `M_fh0` [N m].
-    pub m_fh0: f64,
-    /// Rear normal load `R_zh` [N].
-    pub r_zh: f64,
-    /// Drive tyre rolling radius `r_kw` [m] (eq. 33, D2), fixed at the interval's start.
-    pub r_kw: f64,
     /// Reduced-mass factor `delta` (P7, D3).
     pub delta: f64,
     /// Inertia at the drive wheels `J_w` [kg m^2].

@@ -14,6 +14,7 @@ pub mod model;
 pub mod modes;
 pub mod outputs;
 pub mod params;
+pub mod quiet;
 
 pub use energy::EnergyLedger;
 pub use model::Plant;

@@ -20,6 +20,7 @@ use super::loads::{axle_loads, AxleLoads};
 use super::modes::{Phase, RearMode};
 use super::outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};
 use super::params::{ParamError, VehicleParams};
+use super::quiet::{QuietKey, QuietStep};
 
 /// Below this speed a body is checked for sticking (SPEC section 5) [m/s].
 pub const V_EPS: f64 = 1e-5;
@@ -70,6 +71,11 @@ pub struct Plant {
     flags: Flags,
     out: Outputs,
     events: StepEvents,
+    /// The last step when it was stuck and changed nothing: repeated as it is (D4, no chatter).
+    quiet: Option<QuietStep>,
+    /// The frozen context of the step's last interval (valid while `ctx_valid`).
+    ctx: Frozen,
+    ctx_valid: bool,
 }
 
 impl Plant {
@@ -132,6 +138,9 @@ impl Plant {
                 flags: Flags::default(),
             },
             events: StepEvents::default(),
+            quiet: None,
+            ctx: Frozen::default(),
+            ctx_valid: false,
             p,
         };
         plant.reference = plant.now_reference();
@@ -189,6 +198,57 @@ impl Plant {
 
     /// Advances the plant by `dt` with `inputs` held over the step, and returns its events.
     pub fn step(&mut self, inputs: &Inputs, dt: f64) -> &[Event] {
+        if let Some(q) = &self.quiet {
+            if q.repeats(inputs, dt) {
+                // The same stuck step again: it reads nothing that changed, so all it does is
+                // let time pass (see `plant::quiet`).
+                self.t += dt;
+                self.out.t = self.t;
+                return self.events.as_slice();
+            }
+        }
+        self.quiet = None;
+        let before = self.quiet_key();
+        self.full_step(inputs, dt);
+        if let Some(key) = before {
+            if self.events.is_empty() && self.quiet_key() == Some(key) {
+                self.quiet = Some(QuietStep::new(inputs, dt));
+            }
+        }
+        self.events.as_slice()
+    }
+
+    /// The snapshot of a stuck body with a held torque (`plant::quiet`), else `None`.
+    fn quiet_key(&self) -> Option<QuietKey> {
+        let TorqueSource::Held(m_k) = self.torque else {
+            return None;
+        };
+        if !self.stuck {
+            return None;
+        }
+        let y = &self.y;
+        Some(QuietKey {
+            values: [
+                y[X],
+                y[V],
+                y[WE],
+                self.dir,
+                self.x_a,
+                self.brake.torque(),
+                self.r_kw,
+                self.prev_d,
+                self.prev_accel,
+                m_k,
+            ]
+            .map(f64::to_bits),
+            mode: self.mode,
+            stuck: self.stuck,
+            brake_started: self.brake_started,
+            flags: self.flags,
+        })
+    }
+
+    fn full_step(&mut self, inputs: &Inputs, dt: f64) {
         self.events.clear();
         self.flags.event_overflow = false;
         self.apply_inputs(inputs, dt);
@@ -206,13 +266,16 @@ impl Plant {
         if self.stuck {
             self.try_break_away();
         }
-        self.integrate(dt);
+        self.ctx_valid = self.integrate(dt);
         if !self.stuck && self.y[V].abs() < V_EPS {
             self.try_stick();
+            self.ctx_valid = false;
         }
-        self.clutch_transitions();
+        if let TorqueSource::Engine { .. } = self.torque {
+            self.clutch_transitions();
+            self.ctx_valid = false;
+        }
         self.update_outputs();
-        self.events.as_slice()
     }
 
     // ----- inputs -------------------------------------------------------------------------
@@ -310,12 +373,8 @@ impl Plant {
             stuck: self.stuck,
             torque,
             t0: self.t,
-            m_tb,
             x_a: self.x_a,
             m_fw0: self.m_fw0,
-            m_fh0: self.m_fh0,
-            r_zh: self.loads.rear,
-            r_kw: self.r_kw,
             delta: line.delta,
             j_w: line.j_w,
             grade: self.grade,
@@ -547,41 +606,47 @@ impl Plant {
 
     // ----- integration with event localisation (D9) ---------------------------------------
 
-    fn integrate(&mut self, dt: f64) {
+    /// Integrates over `dt`, localising events (D9). Leaves the last interval's frozen context
+    /// in `ctx` and returns true when nothing but `x`, `v`, the energy integrals and the time
+    /// changed since it was taken (it is then the outputs' context, given the same direction,
+    /// mode and stuck flag).
+    fn integrate(&mut self, dt: f64) -> bool {
         let mut rem = dt;
         for n in 0.. {
             if rem <= 0.0 {
                 break;
             }
-            let f = self.frozen();
-            if self.stuck && matches!(f.torque, TorqueSource::Held(_)) {
+            self.ctx = self.frozen();
+            if self.stuck && matches!(self.ctx.torque, TorqueSource::Held(_)) {
                 // Stuck with a held torque nothing integrates: every rate is 0.
                 self.t += rem;
-                break;
+                return true;
             }
-            let y0 = self.y;
-            let y1 = rk4(&self.p, &f, &y0, rem);
+            let y1 = rk4(&self.p, &self.ctx, &self.y, rem);
             if self.stuck || n >= MAX_EVENTS_PER_STEP {
                 if n >= MAX_EVENTS_PER_STEP {
                     self.flags.event_overflow = true;
                 }
                 self.y = y1;
                 self.t += rem;
-                break;
+                return true;
             }
             let hold_limit = self.f_hold();
+            let f = &self.ctx;
             let p = &self.p;
             let crosses_zero = |_x: f64, v: f64| f.s * v < 0.0;
             let beyond_hold = |x: f64, v: f64| {
-                f.mode == RearMode::Hold && rear_force(p, &f, x, v).abs() > hold_limit
+                f.mode == RearMode::Hold && rear_force(p, f, x, v).abs() > hold_limit
             };
             let zero = crosses_zero(y1[X], y1[V]);
             let hold = beyond_hold(y1[X], y1[V]);
             if !zero && !hold {
                 self.y = y1;
                 self.t += rem;
-                break;
+                return true;
             }
+            let f = self.ctx;
+            let y0 = self.y;
             let tau_zero = if zero {
                 self.locate(&f, &y0, rem, crosses_zero)
             } else {
@@ -605,6 +670,7 @@ impl Plant {
             self.rear_transitions();
             self.refreeze();
         }
+        false
     }
 
     /// The time inside `[0, h]` at which `outside` first holds, by bisection on RK4 steps from
@@ -689,9 +755,16 @@ impl Plant {
 
     // ----- outputs ------------------------------------------------------------------------
 
+    /// Fills the outputs, in the integration's last context when it still holds (`ctx`).
     fn update_outputs(&mut self) {
-        let f = self.frozen();
-        let aux = forces(&self.p, &f, self.y[X], self.y[V], self.y[WE], f.t0);
+        let c = &self.ctx;
+        if !(self.ctx_valid && c.s == self.s() && c.stuck == self.stuck && c.mode == self.mode) {
+            self.ctx = self.frozen();
+        }
+        self.ctx.t0 = self.t;
+        let f = &self.ctx;
+        let aux = forces(&self.p, f, self.y[X], self.y[V], self.y[WE], f.t0);
+        let delta = f.delta;
         let (x, v) = (self.y[X], self.y[V]);
         let m_tb = self.brake.torque();
         let f_h = if self.stuck && self.mode != RearMode::Hold {
@@ -703,7 +776,7 @@ impl Plant {
         let m_fw = if self.stuck {
             aux.m_k
         } else {
-            aux.m_k - f.delta * self.p.m_a * self.r_kw * aux.accel
+            aux.m_k - delta * self.p.m_a * self.r_kw * aux.accel
         };
         let adhesion_torque = self.p.phi * self.loads.front * self.p.r_dw;
         self.flags.adhesion_exceeded = aux.m_k.abs() > adhesion_torque;

@@ -7,10 +7,11 @@
 use serde::Serialize;
 
 /// Contact mode of the braked rear axle (SPEC section 4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "SCREAMING_SNAKE_CASE")]
 pub enum RearMode {
-    /// Wheels locked, contact patch adhered: the tyre acts as a spring.
+    /// Wheels locked, contact patch adhered: the tyre acts as a spring (the start, SPEC 4).
+    #[default]
     Hold,
     /// Brake below adhesion: the rear wheels roll, resisted by brake and rolling torque.
     Roll,
