@@ -803,33 +803,37 @@ impl Plant {
             }
             TorqueSource::Held(_) => (0.0, 0.0, self.c_l() > 0.0),
         };
-        self.out = Outputs {
-            t: self.t,
-            x,
-            v,
-            accel: aux.accel,
-            m_k: aux.m_k,
-            m_fw,
-            f_kw: m_fw / self.r_kw / self.loads.front,
-            f_h,
-            rear_deformation: if hold { f_h / self.p.c_t } else { 0.0 },
-            m_tb,
-            omega_front: v / self.r_kw,
-            omega_rear: if self.mode == RearMode::Roll {
-                v / self.p.r_dh
-            } else {
-                0.0
-            },
-            r_kw: self.r_kw,
-            r_zw: self.loads.front,
-            r_zh: self.loads.rear,
-            rear_mode: self.mode,
-            phase,
-            stuck: self.stuck,
-            engine_rpm,
-            clutch_torque,
-            clutch_locked,
-            flags: self.flags,
+        let f_kw = m_fw / self.r_kw / self.loads.front;
+        let rear_deformation = if hold { f_h / self.p.c_t } else { 0.0 };
+        let omega_front = v / self.r_kw;
+        let omega_rear = if self.mode == RearMode::Roll {
+            v / self.p.r_dh
+        } else {
+            0.0
         };
+        // Written field by field: a whole `Outputs` built aside would be copied in.
+        let o = &mut self.out;
+        o.t = self.t;
+        o.x = x;
+        o.v = v;
+        o.accel = aux.accel;
+        o.m_k = aux.m_k;
+        o.m_fw = m_fw;
+        o.f_kw = f_kw;
+        o.f_h = f_h;
+        o.rear_deformation = rear_deformation;
+        o.m_tb = m_tb;
+        o.omega_front = omega_front;
+        o.omega_rear = omega_rear;
+        o.r_kw = self.r_kw;
+        o.r_zw = self.loads.front;
+        o.r_zh = self.loads.rear;
+        o.rear_mode = self.mode;
+        o.phase = phase;
+        o.stuck = self.stuck;
+        o.engine_rpm = engine_rpm;
+        o.clutch_torque = clutch_torque;
+        o.clutch_locked = clutch_locked;
+        o.flags = self.flags;
     }
 }

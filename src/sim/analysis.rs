@@ -6,7 +6,7 @@
 
 use serde::Serialize;
 
-use crate::plant::{EnergyLedger, Event, EventKind, Outputs, Phase, RearMode};
+use crate::plant::{EnergyLedger, Event, EventKind, Flags, Outputs, Phase, RearMode};
 
 /// A body has moved off once it is this far uphill of its braked rest position [m].
 pub const MOVE_OFF_DISTANCE: f64 = 0.1;
@@ -107,7 +107,11 @@ pub struct Analysis {
     events: Vec<Event>,
     events_not_kept: u64,
     flags: FlagTimes,
-    last: Option<Outputs>,
+    /// The phase last seen (the last entry of `phases`).
+    phase: Option<Phase>,
+    /// The end of the run so far (only these fields of the last outputs are kept, so that a
+    /// step does not copy a whole `Outputs`).
+    last: FinalState,
 }
 
 impl Analysis {
@@ -127,7 +131,14 @@ impl Analysis {
             events: Vec::new(),
             events_not_kept: 0,
             flags: FlagTimes::default(),
-            last: None,
+            phase: None,
+            last: FinalState {
+                t_s: initial.t,
+                x_m: initial.x,
+                v_mps: initial.v,
+                phase: initial.phase,
+                rear_mode: initial.rear_mode,
+            },
         };
         a.observe(initial, &[]);
         a
@@ -167,31 +178,37 @@ impl Analysis {
         self.min_x = self.min_x.min(o.x);
         self.high_point = self.high_point.max(o.x);
         self.backward = self.backward.max(self.high_point - o.x);
-        if self.phases.last().map(|p| p.phase) != Some(o.phase) {
+        if self.phase != Some(o.phase) {
+            self.phase = Some(o.phase);
             self.phases.push(PhaseEntry {
                 t_s: o.t,
                 phase: o.phase,
             });
         }
         let f = &o.flags;
-        let first = |slot: &mut Option<f64>, raised: bool| {
-            if raised && slot.is_none() {
-                *slot = Some(o.t);
-            }
+        if *f != Flags::default() {
+            let first = |slot: &mut Option<f64>, raised: bool| {
+                if raised && slot.is_none() {
+                    *slot = Some(o.t);
+                }
+            };
+            first(&mut self.flags.adhesion_exceeded_s, f.adhesion_exceeded);
+            first(&mut self.flags.creep_law_invalid_s, f.creep_law_invalid);
+            first(&mut self.flags.stalled_s, f.stalled);
+            first(&mut self.flags.event_overflow_s, f.event_overflow);
+            first(&mut self.flags.input_not_finite_s, f.input_not_finite);
+        }
+        self.last = FinalState {
+            t_s: o.t,
+            x_m: o.x,
+            v_mps: o.v,
+            phase: o.phase,
+            rear_mode: o.rear_mode,
         };
-        first(&mut self.flags.adhesion_exceeded_s, f.adhesion_exceeded);
-        first(&mut self.flags.creep_law_invalid_s, f.creep_law_invalid);
-        first(&mut self.flags.stalled_s, f.stalled);
-        first(&mut self.flags.event_overflow_s, f.event_overflow);
-        first(&mut self.flags.input_not_finite_s, f.input_not_finite);
-        self.last = Some(*o);
     }
 
     /// The summary, with the ledger at the end of the run.
     pub fn finish(self, energy: EnergyLedger) -> Summary {
-        let last = self
-            .last
-            .expect("Analysis::new observes the initial outputs");
         Summary {
             e_m: self.e,
             m_k_roll_nm: self.m_k_roll,
@@ -204,13 +221,7 @@ impl Analysis {
             events: self.events,
             events_not_kept: self.events_not_kept,
             flags: self.flags,
-            final_state: FinalState {
-                t_s: last.t,
-                x_m: last.x,
-                v_mps: last.v,
-                phase: last.phase,
-                rear_mode: last.rear_mode,
-            },
+            final_state: self.last,
             energy,
         }
     }
