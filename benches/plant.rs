@@ -3,6 +3,10 @@
 //! `cargo bench --bench plant` prints criterion's ns per step in HOLD (body moving in the
 //! elastic zone), ROLL (rolling uphill) and stuck, then the factor by which a 20 s scenario at
 //! 1 kHz, without file output, runs faster than real time (median of 21 runs).
+//!
+//! `stuck` holds its inputs, so after the first step the plant repeats the same stuck step
+//! (`plant::quiet`); `stuck_varying` changes the wheel torque every step (150 and 151 N m, both
+//! below break-away) and so times the full stuck step.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -13,6 +17,16 @@ use hillsim::plant::{Drive, Inputs, Phase, Plant, RearMode, VehicleParams};
 use hillsim::sim::run_scenario;
 
 const DT: f64 = 1e-3;
+
+/// Two stuck inputs below break-away, alternated by `stuck_varying`.
+const STUCK_A: Inputs = Inputs {
+    drive: Drive::Wheel(150.0),
+    brake_pressure_bar: 3.0,
+};
+const STUCK_B: Inputs = Inputs {
+    drive: Drive::Wheel(151.0),
+    brake_pressure_bar: 3.0,
+};
 
 /// A plant after `steps` steps of constant `inputs`.
 fn prepared(inputs: Inputs, steps: usize) -> Plant {
@@ -76,6 +90,19 @@ fn bench_steps(c: &mut Criterion) {
             })
         });
     }
+    let plant = prepared(STUCK_A, 100);
+    group.bench_function("stuck_varying", |b| {
+        b.iter_custom(|iters| {
+            let mut p = plant.clone();
+            let t0 = Instant::now();
+            for i in 0..iters {
+                let inputs = if i % 2 == 0 { &STUCK_B } else { &STUCK_A };
+                black_box(p.step(black_box(inputs), DT));
+            }
+            assert!(p.outputs().stuck && p.outputs().x == 0.0);
+            t0.elapsed()
+        })
+    });
     group.finish();
 }
 

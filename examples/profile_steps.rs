@@ -1,7 +1,8 @@
 //! Steps the plant in one regime, for a profiler (`valgrind --tool=callgrind`): a million
-//! steps of `hold`, `roll` or `stuck`, or `scenario`: the benchmark's 20 s scenario at 1 kHz
-//! (closed loop with the paper's brake law, no file output) run 20 times.
-//! Usage: `cargo run --release --example profile_steps -- hold|roll|stuck|scenario`.
+//! steps of `hold`, `roll`, `stuck` (inputs held: the repeated quiet step), `stuck_varying`
+//! (150 and 151 N m alternating: the full stuck step), or `scenario`: the benchmark's 20 s
+//! scenario at 1 kHz (closed loop with the paper's brake law, no file output) run 20 times.
+//! Usage: `cargo run --release --example profile_steps -- hold|roll|stuck|stuck_varying|scenario`.
 
 use hillsim::config::{BrakeInput, BrakeLaw, Drive as DriveSpec, Scenario, Table, TorqueKind};
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
@@ -55,12 +56,12 @@ fn main() {
         return;
     }
     let inputs = match which.as_str() {
-        "hold" => Inputs {
-            drive: Drive::Wheel(4_500.0),
+        "stuck" | "stuck_varying" => Inputs {
+            drive: Drive::Wheel(150.0),
             brake_pressure_bar: 3.0,
         },
-        "stuck" => Inputs {
-            drive: Drive::Wheel(150.0),
+        "hold" => Inputs {
+            drive: Drive::Wheel(4_500.0),
             brake_pressure_bar: 3.0,
         },
         _ => Inputs {
@@ -68,6 +69,11 @@ fn main() {
             brake_pressure_bar: 0.0,
         },
     };
+    let varying = Inputs {
+        drive: Drive::Wheel(151.0),
+        ..inputs
+    };
+    let vary = which == "stuck_varying";
     let start = Plant::new(VehicleParams::default()).expect("default vehicle");
     let mut plant = start.clone();
     let t0 = std::time::Instant::now();
@@ -76,7 +82,12 @@ fn main() {
         if i % 256 == 0 {
             plant = start.clone();
         }
-        std::hint::black_box(plant.step(std::hint::black_box(&inputs), 1e-3));
+        let now = if vary && i % 2 == 1 {
+            &varying
+        } else {
+            &inputs
+        };
+        std::hint::black_box(plant.step(std::hint::black_box(now), 1e-3));
     }
     let ns = t0.elapsed().as_secs_f64() / n as f64 * 1e9;
     println!("{which}: {ns:.1} ns per step, x = {}", plant.outputs().x);

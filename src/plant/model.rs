@@ -76,6 +76,8 @@ pub struct Plant {
     /// The frozen context of the step's last interval (valid while `ctx_valid`).
     ctx: Frozen,
     ctx_valid: bool,
+    /// `d` and (with k_I = 1) `dv/dt` as bits of the loads in `loads`, once computed by a step.
+    loads_key: Option<(u64, u64)>,
 }
 
 impl Plant {
@@ -141,6 +143,7 @@ impl Plant {
             quiet: None,
             ctx: Frozen::default(),
             ctx_valid: false,
+            loads_key: None,
             p,
         };
         plant.reference = plant.now_reference();
@@ -252,15 +255,28 @@ impl Plant {
         self.events.clear();
         self.flags.event_overflow = false;
         self.apply_inputs(inputs, dt);
-        self.loads = axle_loads(
-            &self.p,
-            self.sin_a,
-            self.cos_a,
-            self.prev_d,
-            self.prev_accel,
+        // The loads of the previous step's d and dv/dt (SPEC section 4); `dv/dt` enters only
+        // with k_I = 1 (D1), so with k_I = 0 an unchanged d gives the same loads.
+        let key = (
+            self.prev_d.to_bits(),
+            if self.p.k_i == 0.0 {
+                0
+            } else {
+                self.prev_accel.to_bits()
+            },
         );
-        self.m_fw0 = self.loads.front * self.p.a_fw;
-        self.m_fh0 = self.loads.rear * self.p.a_fh;
+        if self.loads_key != Some(key) {
+            self.loads_key = Some(key);
+            self.loads = axle_loads(
+                &self.p,
+                self.sin_a,
+                self.cos_a,
+                self.prev_d,
+                self.prev_accel,
+            );
+            self.m_fw0 = self.loads.front * self.p.a_fw;
+            self.m_fh0 = self.loads.rear * self.p.a_fh;
+        }
         self.refreeze();
         self.rear_transitions();
         if self.stuck {
@@ -397,7 +413,12 @@ impl Plant {
     fn refreeze(&mut self) {
         let r = rolling_radius(&self.p, self.wheel_torque_now(), self.s());
         if r != self.r_kw {
-            self.book_change(Sink::Radius, |pl| pl.r_kw = r);
+            if self.y[V] == 0.0 {
+                // No drive-line kinetic energy at rest: the booking would add exactly 0.
+                self.r_kw = r;
+            } else {
+                self.book_change(Sink::Radius, |pl| pl.r_kw = r);
+            }
         }
     }
 

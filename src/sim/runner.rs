@@ -53,6 +53,8 @@ pub fn run_scenario(
     });
     let mut taken = 0;
     let mut stalled = false;
+    // Steps until the next sampled row (a countdown rather than a division every step).
+    let mut until_row = every;
     for i in 0..steps {
         let t = i as f64 * dt;
         let drive = match &scenario.drive {
@@ -85,7 +87,12 @@ pub fn run_scenario(
         analysis.observe(plant.outputs(), plant.events());
         let last = i + 1 == steps;
         stalled = plant.outputs().flags.stalled;
-        if (i + 1) % every == 0 || last || stalled {
+        until_row -= 1;
+        let sampled = until_row == 0;
+        if sampled {
+            until_row = every;
+        }
+        if sampled || last || stalled {
             row(&Sample {
                 out: *plant.outputs(),
                 pressure_bar: pressure,
