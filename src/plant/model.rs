@@ -7,8 +7,11 @@
 //! `dt`, and read [`Outputs`], the [`EnergyLedger`] and the step's events.
 
 use super::brake::Brake;
-use super::drivetrain::{delta, drive_inertia, kinetic_energy, rolling_radius, wheel_torque};
-use super::dynamics::{self, rear_force, rhs, rk4, Frozen, State, TorqueSource, V, WE, X};
+use super::coefficients::{DriveLineMemo, VehicleConstants};
+use super::drivetrain::{kinetic_energy_with, rolling_radius, wheel_torque};
+use super::dynamics::{
+    self, forces, rear_constant, rear_force, rk4, rk4_motion, Frozen, State, TorqueSource, V, WE, X,
+};
 use super::energy::{self, Bookings, EnergyLedger, Integrated, Reference};
 use super::engine::{
     clutch_capacity, omega_from_rpm, rpm, set_speed, Clutch, LOCK_SLIP, STALL_RPM,
@@ -17,6 +20,7 @@ use super::loads::{axle_loads, AxleLoads};
 use super::modes::{Phase, RearMode};
 use super::outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};
 use super::params::{ParamError, VehicleParams};
+use super::quiet::{QuietKey, QuietStep};
 
 /// Below this speed a body is checked for sticking (SPEC section 5) [m/s].
 pub const V_EPS: f64 = 1e-5;
@@ -40,6 +44,8 @@ enum Sink {
 #[derive(Debug, Clone)]
 pub struct Plant {
     p: VehicleParams,
+    k: VehicleConstants,
+    line: DriveLineMemo,
     sin_a: f64,
     cos_a: f64,
     grade: f64,
@@ -65,6 +71,13 @@ pub struct Plant {
     flags: Flags,
     out: Outputs,
     events: StepEvents,
+    /// The last step when it was stuck and changed nothing: repeated as it is (D4, no chatter).
+    quiet: Option<QuietStep>,
+    /// The frozen context of the step's last interval (valid while `ctx_valid`).
+    ctx: Frozen,
+    ctx_valid: bool,
+    /// `d` and (with k_I = 1) `dv/dt` as bits of the loads in `loads`, once computed by a step.
+    loads_key: Option<(u64, u64)>,
 }
 
 impl Plant {
@@ -77,6 +90,8 @@ impl Plant {
         let e = p.static_deformation();
         let loads = axle_loads(&p, sin_a, cos_a, e, 0.0);
         let mut plant = Plant {
+            k: VehicleConstants::new(&p),
+            line: DriveLineMemo::new(),
             sin_a,
             cos_a,
             grade,
@@ -125,6 +140,10 @@ impl Plant {
                 flags: Flags::default(),
             },
             events: StepEvents::default(),
+            quiet: None,
+            ctx: Frozen::default(),
+            ctx_valid: false,
+            loads_key: None,
             p,
         };
         plant.reference = plant.now_reference();
@@ -182,30 +201,97 @@ impl Plant {
 
     /// Advances the plant by `dt` with `inputs` held over the step, and returns its events.
     pub fn step(&mut self, inputs: &Inputs, dt: f64) -> &[Event] {
+        if let Some(q) = &self.quiet {
+            if q.repeats(inputs, dt) {
+                // The same stuck step again: it reads nothing that changed, so all it does is
+                // let time pass (see `plant::quiet`).
+                self.t += dt;
+                self.out.t = self.t;
+                return self.events.as_slice();
+            }
+        }
+        self.quiet = None;
+        let before = self.quiet_key();
+        self.full_step(inputs, dt);
+        if let Some(key) = before {
+            if self.events.is_empty() && self.quiet_key() == Some(key) {
+                self.quiet = Some(QuietStep::new(inputs, dt));
+            }
+        }
+        self.events.as_slice()
+    }
+
+    /// The snapshot of a stuck body with a held torque (`plant::quiet`), else `None`.
+    fn quiet_key(&self) -> Option<QuietKey> {
+        let TorqueSource::Held(m_k) = self.torque else {
+            return None;
+        };
+        if !self.stuck {
+            return None;
+        }
+        let y = &self.y;
+        Some(QuietKey {
+            values: [
+                y[X],
+                y[V],
+                y[WE],
+                self.dir,
+                self.x_a,
+                self.brake.torque(),
+                self.r_kw,
+                self.prev_d,
+                self.prev_accel,
+                m_k,
+            ]
+            .map(f64::to_bits),
+            mode: self.mode,
+            stuck: self.stuck,
+            brake_started: self.brake_started,
+            flags: self.flags,
+        })
+    }
+
+    fn full_step(&mut self, inputs: &Inputs, dt: f64) {
         self.events.clear();
         self.flags.event_overflow = false;
         self.apply_inputs(inputs, dt);
-        self.loads = axle_loads(
-            &self.p,
-            self.sin_a,
-            self.cos_a,
-            self.prev_d,
-            self.prev_accel,
+        // The loads of the previous step's d and dv/dt (SPEC section 4); `dv/dt` enters only
+        // with k_I = 1 (D1), so with k_I = 0 an unchanged d gives the same loads.
+        let key = (
+            self.prev_d.to_bits(),
+            if self.p.k_i == 0.0 {
+                0
+            } else {
+                self.prev_accel.to_bits()
+            },
         );
-        self.m_fw0 = self.loads.front * self.p.a_fw;
-        self.m_fh0 = self.loads.rear * self.p.a_fh;
+        if self.loads_key != Some(key) {
+            self.loads_key = Some(key);
+            self.loads = axle_loads(
+                &self.p,
+                self.sin_a,
+                self.cos_a,
+                self.prev_d,
+                self.prev_accel,
+            );
+            self.m_fw0 = self.loads.front * self.p.a_fw;
+            self.m_fh0 = self.loads.rear * self.p.a_fh;
+        }
         self.refreeze();
         self.rear_transitions();
         if self.stuck {
             self.try_break_away();
         }
-        self.integrate(dt);
+        self.ctx_valid = self.integrate(dt);
         if !self.stuck && self.y[V].abs() < V_EPS {
             self.try_stick();
+            self.ctx_valid = false;
         }
-        self.clutch_transitions();
+        if let TorqueSource::Engine { .. } = self.torque {
+            self.clutch_transitions();
+            self.ctx_valid = false;
+        }
         self.update_outputs();
-        self.events.as_slice()
     }
 
     // ----- inputs -------------------------------------------------------------------------
@@ -286,27 +372,40 @@ impl Plant {
     }
 
     fn frozen(&self) -> Frozen {
-        let c_l = self.c_l();
+        self.frozen_for(self.torque, self.c_l())
+    }
+
+    /// The frozen context with drive source `torque` and clutch switch `c_l` (D3).
+    fn frozen_for(&self, torque: TorqueSource, c_l: f64) -> Frozen {
+        let (p, k) = (&self.p, &self.k);
+        let line = self
+            .line
+            .get(p, k, self.r_kw, c_l > 0.0, self.mode == RearMode::Roll);
+        let s = self.s();
+        let m_tb = self.brake.torque();
         Frozen {
             mode: self.mode,
-            s: self.s(),
+            s,
             stuck: self.stuck,
-            torque: self.torque,
+            torque,
             t0: self.t,
-            m_tb: self.brake.torque(),
             x_a: self.x_a,
             m_fw0: self.m_fw0,
-            m_fh0: self.m_fh0,
-            r_zh: self.loads.rear,
-            r_kw: self.r_kw,
-            delta: delta(&self.p, self.r_kw, c_l, self.c_r()),
-            j_w: drive_inertia(&self.p, c_l),
+            delta: line.delta,
+            j_w: line.j_w,
             grade: self.grade,
+            inv_r_kw: line.inv_r_kw,
+            inv_r_dw: k.inv_r_dw,
+            inv_dm: line.inv_dm,
+            inv_j_e: k.inv_j_e,
+            creep: line.creep,
+            rear_const: rear_constant(p, self.mode, s, m_tb, self.m_fh0, self.loads.rear),
+            s_m_fw0: s * self.m_fw0,
         }
     }
 
     fn wheel_torque_now(&self) -> f64 {
-        dynamics::torques(&self.p, self.torque, &self.y, self.t).0
+        dynamics::torques(&self.p, self.torque, self.y[WE], self.t).0
     }
 
     /// Sets the rolling radius for the coming interval from the present torque (eq. 33, D2)
@@ -314,7 +413,12 @@ impl Plant {
     fn refreeze(&mut self) {
         let r = rolling_radius(&self.p, self.wheel_torque_now(), self.s());
         if r != self.r_kw {
-            self.book_change(Sink::Radius, |pl| pl.r_kw = r);
+            if self.y[V] == 0.0 {
+                // No drive-line kinetic energy at rest: the booking would add exactly 0.
+                self.r_kw = r;
+            } else {
+                self.book_change(Sink::Radius, |pl| pl.r_kw = r);
+            }
         }
     }
 
@@ -331,8 +435,9 @@ impl Plant {
         } else {
             0.0
         };
+        let j_w = self.k.j_w[usize::from(self.c_l() > 0.0)];
         Reference {
-            ke: kinetic_energy(&self.p, self.y[V], self.r_kw, self.c_l(), self.c_r()),
+            ke: kinetic_energy_with(&self.p, self.y[V], self.r_kw, j_w, self.c_r()),
             u,
             x: self.y[X],
         }
@@ -522,41 +627,47 @@ impl Plant {
 
     // ----- integration with event localisation (D9) ---------------------------------------
 
-    fn integrate(&mut self, dt: f64) {
+    /// Integrates over `dt`, localising events (D9). Leaves the last interval's frozen context
+    /// in `ctx` and returns true when nothing but `x`, `v`, the energy integrals and the time
+    /// changed since it was taken (it is then the outputs' context, given the same direction,
+    /// mode and stuck flag).
+    fn integrate(&mut self, dt: f64) -> bool {
         let mut rem = dt;
         for n in 0.. {
             if rem <= 0.0 {
                 break;
             }
-            let f = self.frozen();
-            if self.stuck && matches!(f.torque, TorqueSource::Held(_)) {
+            self.ctx = self.frozen();
+            if self.stuck && matches!(self.ctx.torque, TorqueSource::Held(_)) {
                 // Stuck with a held torque nothing integrates: every rate is 0.
                 self.t += rem;
-                break;
+                return true;
             }
-            let y0 = self.y;
-            let y1 = rk4(&self.p, &f, &y0, rem);
+            let y1 = rk4(&self.p, &self.ctx, &self.y, rem);
             if self.stuck || n >= MAX_EVENTS_PER_STEP {
                 if n >= MAX_EVENTS_PER_STEP {
                     self.flags.event_overflow = true;
                 }
                 self.y = y1;
                 self.t += rem;
-                break;
+                return true;
             }
             let hold_limit = self.f_hold();
+            let f = &self.ctx;
             let p = &self.p;
-            let crosses_zero = |y: &State| f.s * y[V] < 0.0;
-            let beyond_hold = |y: &State| {
-                f.mode == RearMode::Hold && rear_force(p, &f, y[X], y[V]).abs() > hold_limit
+            let crosses_zero = |_x: f64, v: f64| f.s * v < 0.0;
+            let beyond_hold = |x: f64, v: f64| {
+                f.mode == RearMode::Hold && rear_force(p, f, x, v).abs() > hold_limit
             };
-            let zero = crosses_zero(&y1);
-            let hold = beyond_hold(&y1);
+            let zero = crosses_zero(y1[X], y1[V]);
+            let hold = beyond_hold(y1[X], y1[V]);
             if !zero && !hold {
                 self.y = y1;
                 self.t += rem;
-                break;
+                return true;
             }
+            let f = self.ctx;
+            let y0 = self.y;
             let tau_zero = if zero {
                 self.locate(&f, &y0, rem, crosses_zero)
             } else {
@@ -580,15 +691,17 @@ impl Plant {
             self.rear_transitions();
             self.refreeze();
         }
+        false
     }
 
     /// The time inside `[0, h]` at which `outside` first holds, by bisection on RK4 steps from
     /// `y0`; returns the last time known to be inside.
-    fn locate(&self, f: &Frozen, y0: &State, h: f64, outside: impl Fn(&State) -> bool) -> f64 {
+    fn locate(&self, f: &Frozen, y0: &State, h: f64, outside: impl Fn(f64, f64) -> bool) -> f64 {
         let (mut lo, mut hi) = (0.0, h);
         for _ in 0..BISECTIONS {
             let mid = 0.5 * (lo + hi);
-            if outside(&rk4(&self.p, f, y0, mid)) {
+            let (x, v) = rk4_motion(&self.p, f, y0, mid);
+            if outside(x, v) {
                 hi = mid;
             } else {
                 lo = mid;
@@ -651,24 +764,28 @@ impl Plant {
 
     /// Torque a locked clutch must carry now: `M_e - J_e u dv/dt / r_kw`.
     fn locked_clutch_torque(&self, h: f64) -> f64 {
-        let mut f = self.frozen();
-        f.torque = TorqueSource::Engine {
+        let torque = TorqueSource::Engine {
             h,
             clutch: Clutch::Locked,
         };
-        f.delta = delta(&self.p, self.r_kw, 1.0, self.c_r());
-        f.j_w = drive_inertia(&self.p, 1.0);
-        let mut y = self.y;
-        y[WE] = self.p.u_tr * self.y[V] / self.r_kw;
-        let (_, aux) = rhs(&self.p, &f, &y, 0.0);
+        let f = self.frozen_for(torque, 1.0);
+        let we = self.p.u_tr * self.y[V] / self.r_kw;
+        let aux = forces(&self.p, &f, self.y[X], self.y[V], we, f.t0);
         aux.m_e - self.p.j_e * self.p.u_tr * aux.accel / self.r_kw
     }
 
     // ----- outputs ------------------------------------------------------------------------
 
+    /// Fills the outputs, in the integration's last context when it still holds (`ctx`).
     fn update_outputs(&mut self) {
-        let f = self.frozen();
-        let (_, aux) = rhs(&self.p, &f, &self.y, 0.0);
+        let c = &self.ctx;
+        if !(self.ctx_valid && c.s == self.s() && c.stuck == self.stuck && c.mode == self.mode) {
+            self.ctx = self.frozen();
+        }
+        self.ctx.t0 = self.t;
+        let f = &self.ctx;
+        let aux = forces(&self.p, f, self.y[X], self.y[V], self.y[WE], f.t0);
+        let delta = f.delta;
         let (x, v) = (self.y[X], self.y[V]);
         let m_tb = self.brake.torque();
         let f_h = if self.stuck && self.mode != RearMode::Hold {
@@ -680,7 +797,7 @@ impl Plant {
         let m_fw = if self.stuck {
             aux.m_k
         } else {
-            aux.m_k - f.delta * self.p.m_a * self.r_kw * aux.accel
+            aux.m_k - delta * self.p.m_a * self.r_kw * aux.accel
         };
         let adhesion_torque = self.p.phi * self.loads.front * self.p.r_dw;
         self.flags.adhesion_exceeded = aux.m_k.abs() > adhesion_torque;
@@ -707,33 +824,37 @@ impl Plant {
             }
             TorqueSource::Held(_) => (0.0, 0.0, self.c_l() > 0.0),
         };
-        self.out = Outputs {
-            t: self.t,
-            x,
-            v,
-            accel: aux.accel,
-            m_k: aux.m_k,
-            m_fw,
-            f_kw: m_fw / self.r_kw / self.loads.front,
-            f_h,
-            rear_deformation: if hold { f_h / self.p.c_t } else { 0.0 },
-            m_tb,
-            omega_front: v / self.r_kw,
-            omega_rear: if self.mode == RearMode::Roll {
-                v / self.p.r_dh
-            } else {
-                0.0
-            },
-            r_kw: self.r_kw,
-            r_zw: self.loads.front,
-            r_zh: self.loads.rear,
-            rear_mode: self.mode,
-            phase,
-            stuck: self.stuck,
-            engine_rpm,
-            clutch_torque,
-            clutch_locked,
-            flags: self.flags,
+        let f_kw = m_fw / self.r_kw / self.loads.front;
+        let rear_deformation = if hold { f_h / self.p.c_t } else { 0.0 };
+        let omega_front = v / self.r_kw;
+        let omega_rear = if self.mode == RearMode::Roll {
+            v / self.p.r_dh
+        } else {
+            0.0
         };
+        // Written field by field: a whole `Outputs` built aside would be copied in.
+        let o = &mut self.out;
+        o.t = self.t;
+        o.x = x;
+        o.v = v;
+        o.accel = aux.accel;
+        o.m_k = aux.m_k;
+        o.m_fw = m_fw;
+        o.f_kw = f_kw;
+        o.f_h = f_h;
+        o.rear_deformation = rear_deformation;
+        o.m_tb = m_tb;
+        o.omega_front = omega_front;
+        o.omega_rear = omega_rear;
+        o.r_kw = self.r_kw;
+        o.r_zw = self.loads.front;
+        o.r_zh = self.loads.rear;
+        o.rear_mode = self.mode;
+        o.phase = phase;
+        o.stuck = self.stuck;
+        o.engine_rpm = engine_rpm;
+        o.clutch_torque = clutch_torque;
+        o.clutch_locked = clutch_locked;
+        o.flags = self.flags;
     }
 }
