@@ -4,7 +4,10 @@
 //! Each case writes a one-signal DBC file, loads it through the real loader, and checks that
 //! encoding then decoding returns the value within half a step of the factor (floats: exactly,
 //! after rounding to the float's precision), and that the bits land where an independent
-//! bit-by-bit placement puts them.
+//! bit-by-bit placement puts them. In 8-byte messages (the compiled word steps of classic
+//! frames) decoding and saturating encoding must agree bit for bit with the general path of
+//! `Signal` (`bits`, `physical`, `encode_saturating`), for any frame and any value, NaN and
+//! out-of-range values included.
 
 use hillsim::codec::{load_str, EncodeMode, ValueKind};
 use proptest::prelude::*;
@@ -71,6 +74,30 @@ fn case() -> impl Strategy<Value = Case> {
     prop_oneof![3 => int, 1 => float]
 }
 
+/// A case in an 8-byte message; a third of the factors are powers of two (exact reciprocal).
+fn classic_case() -> impl Strategy<Value = Case> {
+    (case(), any::<bool>(), -8i32..8).prop_map(|(mut c, pow2, e)| {
+        c.pos %= 64 - c.size + 1;
+        if pow2 && !matches!(c.kind, ValueKind::Float32 | ValueKind::Float64) {
+            c.factor = 2f64.powi(e) * c.factor.signum();
+        }
+        c
+    })
+}
+
+/// Physical values to encode: on and off the grid, out of range, and not numbers.
+fn any_value() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        4 => -1e6f64..1e6,
+        1 => -1e25f64..1e25,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => Just(-0.0),
+        1 => (-1000i32..1000).prop_map(|k| f64::from(k) * 0.5),
+    ]
+}
+
 fn dbc_start_bit(c: &Case) -> u32 {
     if c.intel {
         c.pos
@@ -80,6 +107,10 @@ fn dbc_start_bit(c: &Case) -> u32 {
 }
 
 fn dbc_text(c: &Case) -> String {
+    dbc_text_len(c, 64)
+}
+
+fn dbc_text_len(c: &Case, length: u32) -> String {
     let sign = if c.kind == ValueKind::Signed {
         '-'
     } else {
@@ -91,7 +122,7 @@ fn dbc_text(c: &Case) -> String {
         _ => "",
     };
     format!(
-        "VERSION \"\"\n\nBU_: A\n\nBO_ 100 M: 64 A\n SG_ S : {}|{}@{}{} ({:e},{:e}) [0|0] \"\" A\n\n{valtype}",
+        "VERSION \"\"\n\nBU_: A\n\nBO_ 100 M: {length} A\n SG_ S : {}|{}@{}{} ({:e},{:e}) [0|0] \"\" A\n\n{valtype}",
         dbc_start_bit(c),
         c.size,
         if c.intel { 1 } else { 0 },
@@ -182,5 +213,29 @@ proptest! {
         m.decode_bits(&clean, |_, bits| a = Some(bits)).unwrap();
         m.decode_bits(&noisy, |_, bits| b = Some(bits)).unwrap();
         prop_assert_eq!(a, b);
+    }
+
+    #[test]
+    fn classic_frame_steps_agree_with_the_general_path(
+        c in classic_case(),
+        frame in proptest::collection::vec(any::<u8>(), 8),
+        value in any_value(),
+        half_step in proptest::option::of(-100_000i32..100_000),
+    ) {
+        // Or a value half a step between two raw values: where rounding is decided.
+        let value = half_step.map_or(value, |k| (f64::from(k) + 0.5) * c.factor + c.offset);
+        let db = load_str(&dbc_text_len(&c, 8), "prop.dbc").map_err(|e| TestCaseError::fail(e.to_string()))?;
+        let m = &db.messages[0];
+        let s = &m.signals[0];
+        let (mut bits, mut phys) = (None, None);
+        m.decode_bits(&frame, |_, b| bits = Some(b)).unwrap();
+        m.decode(&frame, |_, v| phys = Some(v)).unwrap();
+        prop_assert_eq!(bits, Some(s.bits(&frame)));
+        prop_assert_eq!(phys.map(f64::to_bits), Some(s.physical(s.bits(&frame)).to_bits()));
+        let mask = if c.size == 64 { u64::MAX } else { (1u64 << c.size) - 1 };
+        let mut out = [0u8; 8];
+        m.encode(&mut out, EncodeMode::Saturate, |_| Some(value)).unwrap();
+        let want = reference_bytes(&c, s.encode_saturating(value) & mask);
+        prop_assert_eq!(out.to_vec(), want[..8].to_vec(), "value {}", value);
     }
 }

@@ -7,6 +7,15 @@
 //! The behaviour relative to cantools is listed in the `codec` module documentation.
 
 use super::model::{Message, Multiplexing, Signal, ValueKind};
+use super::plan::{read_words, write_words, WordStep};
+
+/// Where a signal's bits are, for the decoding loop.
+enum At<'a> {
+    /// In the two words of a classic frame, with the signal's compiled step.
+    Word(&'a WordStep, u64, u64),
+    /// In the frame's bytes.
+    Bytes(&'a Signal, &'a [u8]),
+}
 
 /// What encoding does with a value the signal cannot carry.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -105,7 +114,7 @@ fn sign_extend(bits: u64, size: u32) -> i64 {
 /// call that `round_ties_even` becomes on baseline x86-64: adding and subtracting 2^52 rounds
 /// in the FPU's round-to-nearest-even mode. Values of 2^52 and more are already integers.
 #[inline]
-fn round_half_even(x: f64) -> f64 {
+pub(crate) fn round_half_even(x: f64) -> f64 {
     const TWO_52: f64 = 4_503_599_627_370_496.0;
     let a = x.abs();
     if a < TWO_52 {
@@ -113,15 +122,6 @@ fn round_half_even(x: f64) -> f64 {
         r.copysign(x)
     } else {
         x
-    }
-}
-
-/// Store the two words of the fast path into a frame of at most 8 bytes.
-#[inline]
-fn write_words(out: &mut [u8], le: u64, be: u64) {
-    let (l, b) = (le.to_le_bytes(), be.to_be_bytes());
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = l[k] | b[k];
     }
 }
 
@@ -330,15 +330,18 @@ impl Message {
         data: &[u8],
         mut sink: impl FnMut(usize, u64),
     ) -> Result<(), DecodeError> {
-        self.for_each_active(data, |i, _, bits| sink(i, bits))
+        self.for_each_active(data, |i, at| match at {
+            At::Word(step, le, be) => sink(i, step.bits(le, be)),
+            At::Bytes(s, data) => sink(i, s.bits(data)),
+        })
     }
 
-    /// The decoding loop: `f(index, signal, raw bits)` for each signal that takes part.
+    /// The decoding loop: `f(index, where its bits are)` for each signal that takes part.
     #[inline(always)]
     fn for_each_active(
         &self,
         data: &[u8],
-        mut f: impl FnMut(usize, &Signal, u64),
+        mut f: impl FnMut(usize, At<'_>),
     ) -> Result<(), DecodeError> {
         if data.len() < self.length {
             return Err(DecodeError::TooShort {
@@ -348,26 +351,18 @@ impl Message {
         }
         let data = &data[..self.length];
         if self.word_only {
-            // Classic frames: read the bytes once as two words, then shift and mask.
-            let buf: [u8; 8] = match data.try_into() {
-                Ok(b) => b,
-                Err(_) => {
-                    let mut b = [0u8; 8];
-                    b[..data.len()].copy_from_slice(data);
-                    b
-                }
-            };
-            let (le, be) = (u64::from_le_bytes(buf), u64::from_be_bytes(buf));
+            // Classic frames: read the bytes once as two words, then one flat step per signal.
+            let (le, be) = read_words(data);
             if !self.has_mux {
-                for (i, s) in self.signals.iter().enumerate() {
-                    f(i, s, s.layout.extract_word(le, be));
+                for (i, step) in self.steps.iter().enumerate() {
+                    f(i, At::Word(step, le, be));
                 }
                 return Ok(());
             }
             self.check_multiplexers(data)?;
-            for (i, s) in self.signals.iter().enumerate() {
+            for (i, step) in self.steps.iter().enumerate() {
                 if self.is_active(i, data) {
-                    f(i, s, s.layout.extract_word(le, be));
+                    f(i, At::Word(step, le, be));
                 }
             }
             return Ok(());
@@ -377,7 +372,7 @@ impl Message {
         }
         for (i, s) in self.signals.iter().enumerate() {
             if s.layout.end_byte <= data.len() && (!self.has_mux || self.is_active(i, data)) {
-                f(i, s, s.bits(data));
+                f(i, At::Bytes(s, data));
             }
         }
         Ok(())
@@ -387,7 +382,10 @@ impl Message {
     /// part.
     #[inline]
     pub fn decode(&self, data: &[u8], mut sink: impl FnMut(usize, f64)) -> Result<(), DecodeError> {
-        self.for_each_active(data, |i, s, bits| sink(i, s.physical(bits)))
+        self.for_each_active(data, |i, at| match at {
+            At::Word(step, le, be) => sink(i, step.physical(le, be)),
+            At::Bytes(s, data) => sink(i, s.physical(s.bits(data))),
+        })
     }
 
     /// Bits that signal `i` gets from `value_of` (or its default in saturating mode).
@@ -447,14 +445,15 @@ impl Message {
         }
         let out = &mut out[..self.length];
         if self.word_only && !self.has_mux && mode == EncodeMode::Saturate {
-            // The runtime's path: no multiplexing, nothing can fail, no `Result` per signal.
+            // The runtime's path: no multiplexing, nothing can fail, no `Result` per signal,
+            // one flat step per signal into two words written once.
             let (mut le, mut be) = (0u64, 0u64);
-            for (i, s) in self.signals.iter().enumerate() {
+            for (i, step) in self.steps.iter().enumerate() {
                 let bits = match value_of(i) {
-                    Some(v) => s.encode_saturating(v),
-                    None => s.default_bits(),
+                    Some(v) => step.encode_saturating(v),
+                    None => step.default_bits(),
                 };
-                s.layout.insert_word(&mut le, &mut be, bits);
+                step.insert(&mut le, &mut be, bits);
             }
             write_words(out, le, be);
             return Ok(self.length);

@@ -98,6 +98,16 @@ impl Layout {
         ((acc >> self.shift) as u64) & self.mask
     }
 
+    /// Shift of the signal's least significant bit in its `extract_word` word.
+    pub fn word_shift(&self) -> u32 {
+        self.word_shift
+    }
+
+    /// `size` low bits set.
+    pub fn mask(&self) -> u64 {
+        self.mask
+    }
+
     /// True when the signal lies in the first 8 bytes (the word fast path applies).
     #[inline]
     pub fn in_first_word(&self) -> bool {

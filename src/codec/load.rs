@@ -664,6 +664,11 @@ impl<'a> Builder<'a> {
                 && signals
                     .iter()
                     .all(|s| s.layout.in_first_word() && s.layout.end_byte <= length);
+            let steps = if word_only {
+                super::plan::compile(&signals)
+            } else {
+                Vec::new()
+            };
             let mut senders: Vec<String> = m.transmitter.iter().cloned().collect();
             for t in transmitters.get(&raw_id).into_iter().flatten() {
                 if !senders.contains(t) && !is_placeholder(t) {
@@ -702,6 +707,7 @@ impl<'a> Builder<'a> {
                 signals,
                 has_mux,
                 word_only,
+                steps,
             });
         }
         let mut by_id: Vec<(u32, usize)> = messages

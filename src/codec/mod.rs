@@ -1,7 +1,7 @@
 //! The DBC-driven codec: DBC files, bits and units, and nothing of physics.
 //!
 //! Owns loading a DBC file into a [`Database`] of compiled messages (`load`), the bit layout of
-//! each signal (`layout`), the runtime encoder and decoder (`frame`), the dubious-content checks
+//! each signal (`layout`), the flat per-signal steps of classic frames (`plan`), the runtime encoder and decoder (`frame`), the dubious-content checks
 //! (`warnings`), unit spellings (`units`), name suggestions (`suggest`) and the binding of plant
 //! ports to signals (`binding`). It must not know the plant's state or equations, nor any bus
 //! transport: it turns bytes into physical values and back.
@@ -38,6 +38,7 @@ pub mod frame;
 pub mod layout;
 pub mod load;
 pub mod model;
+mod plan;
 pub mod suggest;
 pub mod units;
 pub mod warnings;

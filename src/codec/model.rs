@@ -8,6 +8,7 @@ use std::fmt;
 
 pub use super::layout::ByteOrder;
 use super::layout::Layout;
+use super::plan::WordStep;
 use super::warnings::LoadWarning;
 
 /// A CAN identifier: 11-bit standard or 29-bit extended.
@@ -186,6 +187,8 @@ pub struct Message {
     pub(crate) has_mux: bool,
     /// Every signal lies in the first 8 bytes and none past the length: the word fast path.
     pub(crate) word_only: bool,
+    /// The compiled steps of the word fast path, one per signal (empty unless `word_only`).
+    pub(crate) steps: Vec<WordStep>,
 }
 
 impl Message {
