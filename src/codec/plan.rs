@@ -142,15 +142,15 @@ impl WordStep {
     /// Bits of a raw value, clamped to what the bits hold (NaN gives 0), already masked.
     #[inline(always)]
     fn raw_to_bits(&self, raw: f64) -> u64 {
-        match self.kind {
+        if self.kind == StepKind::Int {
             // `as` saturates at i64's bounds and maps NaN to 0; then the signal's bounds.
-            StepKind::Int => {
-                (super::frame::round_half_even(raw) as i64).clamp(self.lo, self.hi) as u64
-                    & self.mask
-            }
+            let r = super::frame::round_half_even(raw) as i64;
+            return r.clamp(self.lo, self.hi) as u64 & self.mask;
+        }
+        match self.kind {
             StepKind::Uint64 => super::frame::round_half_even(raw) as u64,
             StepKind::Float32 => u64::from((raw as f32).to_bits()),
-            StepKind::Float64 => raw.to_bits(),
+            _ => raw.to_bits(),
         }
     }
 
@@ -204,8 +204,15 @@ pub(crate) fn read_words(data: &[u8]) -> (u64, u64) {
 #[inline(always)]
 pub(crate) fn write_words(out: &mut [u8], le: u64, be: u64) {
     let bytes = (le | be.swap_bytes()).to_le_bytes();
-    let n = out.len();
-    out.copy_from_slice(&bytes[..n]);
+    // One 8-byte store for a full frame: a variable-length copy would be a library call whose
+    // byte stores the caller's 8-byte load of the frame cannot forward from.
+    match <&mut [u8; 8]>::try_from(&mut *out) {
+        Ok(full) => *full = bytes,
+        Err(_) => {
+            let n = out.len();
+            out.copy_from_slice(&bytes[..n]);
+        }
+    }
 }
 
 #[cfg(test)]
