@@ -91,6 +91,7 @@ fn any_value() -> impl Strategy<Value = f64> {
         4 => -1e6f64..1e6,
         1 => -1e25f64..1e25,
         1 => Just(f64::NAN),
+        1 => any::<u64>().prop_map(|p| f64::from_bits(0x7FF0_0000_0000_0001 | p | (p << 63))),
         1 => Just(f64::INFINITY),
         1 => Just(f64::NEG_INFINITY),
         1 => Just(-0.0),

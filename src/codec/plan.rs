@@ -16,6 +16,9 @@ use super::model::{ByteOrder, Signal, ValueKind};
 /// How a step turns its raw bits into a number and back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum StepKind {
+    /// Signed or unsigned of at most [`SMALL_BITS`] bits: clamped and rounded as a double
+    /// without a branch (see [`WordStep::small_raw_to_bits`]).
+    Small,
     /// Signed, or unsigned of at most 63 bits: an `i64` either way (one conversion to f64).
     Int,
     /// Unsigned of 64 bits.
@@ -25,6 +28,14 @@ enum StepKind {
     /// IEEE double.
     Float64,
 }
+
+/// Integers of at most this many bits take the branch-free path: their bounds lie well inside
+/// the doubles of the magic-number rounding (below 2^51 in magnitude).
+const SMALL_BITS: u32 = 50;
+
+/// 1.5 * 2^52: adding it to a double of magnitude below 2^51 rounds it to an integer, half to
+/// even (the FPU's rounding), and leaves that integer in the low mantissa bits.
+const MAGIC: f64 = 6_755_399_441_055_744.0;
 
 /// One signal of a classic frame, compiled.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +61,9 @@ pub(crate) struct WordStep {
     /// Smallest and largest raw integer the bits hold (for `Int`).
     lo: i64,
     hi: i64,
+    /// The same bounds as doubles (exact for `Small`).
+    lo_f: f64,
+    hi_f: f64,
     /// Bits of a missing value in saturating mode (the start value, else 0).
     default_bits: u64,
 }
@@ -69,6 +83,7 @@ impl WordStep {
         let size = s.size;
         let word_shift = s.layout.word_shift();
         let kind = match s.kind {
+            ValueKind::Signed | ValueKind::Unsigned if size <= SMALL_BITS => StepKind::Small,
             ValueKind::Signed => StepKind::Int,
             ValueKind::Unsigned if size < 64 => StepKind::Int,
             ValueKind::Unsigned => StepKind::Uint64,
@@ -99,6 +114,8 @@ impl WordStep {
             exact_inverse: exact_inverse(s.factor),
             lo,
             hi,
+            lo_f: lo as f64,
+            hi_f: hi as f64,
             default_bits: 0,
         };
         step.default_bits = match s.start_value {
@@ -124,7 +141,7 @@ impl WordStep {
     #[inline(always)]
     pub(crate) fn physical(&self, le: u64, be: u64) -> f64 {
         let top = self.word(le, be) << self.lshift;
-        let raw = if self.kind == StepKind::Int {
+        let raw = if matches!(self.kind, StepKind::Small | StepKind::Int) {
             let arith = (top as i64) >> self.rshift;
             let logic = (top >> self.rshift) as i64;
             (if self.signed { arith } else { logic }) as f64
@@ -142,6 +159,9 @@ impl WordStep {
     /// Bits of a raw value, clamped to what the bits hold (NaN gives 0), already masked.
     #[inline(always)]
     fn raw_to_bits(&self, raw: f64) -> u64 {
+        if self.kind == StepKind::Small {
+            return self.small_raw_to_bits(raw);
+        }
         if self.kind == StepKind::Int {
             // `as` saturates at i64's bounds and maps NaN to 0; then the signal's bounds.
             let r = super::frame::round_half_even(raw) as i64;
@@ -152,6 +172,19 @@ impl WordStep {
             StepKind::Float32 => u64::from((raw as f32).to_bits()),
             _ => raw.to_bits(),
         }
+    }
+
+    /// `raw_to_bits` of a `Small` integer, without a branch: clamping to the integer bounds
+    /// before rounding gives what rounding then clamping gives (the bounds are integers), the
+    /// comparisons pass NaN through (then replaced by 0), and the magic addition rounds half
+    /// to even exactly as `round_half_even` does for these magnitudes.
+    #[inline(always)]
+    fn small_raw_to_bits(&self, raw: f64) -> u64 {
+        let c = if raw > self.hi_f { self.hi_f } else { raw };
+        let c = if c < self.lo_f { self.lo_f } else { c };
+        let int = (c + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits()) as i64;
+        let int = if raw.is_nan() { 0 } else { int };
+        int as u64 & self.mask
     }
 
     /// Bits of a physical value, clamped to the bits (saturating mode), already masked.
