@@ -8,6 +8,20 @@
 //! to frame bytes (hillsim: `Message::encode` in saturating mode; dbc-codegen: `new(...)`,
 //! which range-checks).
 //!
+//! What is compared, so that both sides do the same work: the same frame bytes and the same
+//! values (`FRAMES`, which `scripts/bench-codec-cantools.py` uses too), passed through
+//! `black_box` on both sides; both decoders add every signal's value into one f64 sum, both
+//! encoders return the 8 frame bytes. Neither side looks up value-table names: hillsim's
+//! decoder yields numbers, and dbc-codegen's getters of signals with a value table return an
+//! enum that the closure turns back into its number (a `match` each way, which is
+//! dbc-codegen's code for the raw value and stays in its time). dbc-codegen is called
+//! through opaque function pointers chosen outside the timed loop, so its code is not folded
+//! into the loop; its layout constants are compiled into that code, which is its advantage
+//! over a runtime codec (hillsim reads its plan from memory per signal). Differences that
+//! remain: dbc-codegen computes in f32 and truncates, hillsim in f64 with rounding half to
+//! even and clamping (cantools' arithmetic, bit for bit); dbc-codegen refuses out-of-range
+//! values with a `Result`, hillsim's saturating mode clamps them.
+//!
 //! Run: `cargo bench --bench codec`
 
 use std::hint::black_box;

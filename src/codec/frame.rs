@@ -350,15 +350,27 @@ impl Message {
             });
         }
         let data = &data[..self.length];
-        if self.word_only {
+        if self.word_only && !self.has_mux {
             // Classic frames: read the bytes once as two words, then one flat step per signal.
             let (le, be) = read_words(data);
-            if !self.has_mux {
-                for (i, step) in self.steps.iter().enumerate() {
-                    f(i, At::Word(step, le, be));
-                }
-                return Ok(());
+            for (i, step) in self.steps.iter().enumerate() {
+                f(i, At::Word(step, le, be));
             }
+            return Ok(());
+        }
+        self.for_each_active_general(data, &mut f)
+    }
+
+    /// `for_each_active` of multiplexed or long frames, out of line so that the path of
+    /// classic frames keeps a small frame. `data` holds exactly `length` bytes.
+    #[inline(never)]
+    fn for_each_active_general(
+        &self,
+        data: &[u8],
+        f: &mut impl FnMut(usize, At<'_>),
+    ) -> Result<(), DecodeError> {
+        if self.word_only {
+            let (le, be) = read_words(data);
             self.check_multiplexers(data)?;
             for (i, step) in self.steps.iter().enumerate() {
                 if self.is_active(i, data) {
@@ -458,16 +470,28 @@ impl Message {
             write_words(out, le, be);
             return Ok(self.length);
         }
+        self.encode_general(out, mode, &value_of)
+    }
+
+    /// `encode` of multiplexed, strict or long frames, out of line so that the runtime's path
+    /// keeps a small frame. `out` holds exactly `length` bytes.
+    #[inline(never)]
+    fn encode_general(
+        &self,
+        out: &mut [u8],
+        mode: EncodeMode,
+        value_of: &impl Fn(usize) -> Option<f64>,
+    ) -> Result<usize, EncodeError> {
         out.fill(0);
         let (mut le, mut be) = (0u64, 0u64);
         for (i, s) in self.signals.iter().enumerate() {
             if s.layout.end_byte > self.length {
                 continue;
             }
-            if self.has_mux && !self.is_active_with(i, mode, &value_of)? {
+            if self.has_mux && !self.is_active_with(i, mode, value_of)? {
                 continue;
             }
-            let bits = self.bits_for(i, mode, &value_of)?;
+            let bits = self.bits_for(i, mode, value_of)?;
             if mode == EncodeMode::Strict && s.mux.is_multiplexer && !s.mux.known_values.is_empty()
             {
                 let v = s.raw_int(bits);
