@@ -669,7 +669,7 @@ def case_hsa_tests(c, d, args, db):
         if line.startswith(("PASS", "FAIL", "  PASS", "  FAIL")) or "scenarios passed" in line:
             c.info(line)
     c.ok(meta.get("test_exit") == "0", f"hillsim test exit status {meta.get('test_exit')} (0: all passed)")
-    c.ok("7 of 7 scenarios passed" in out, "7 of 7 scenarios passed")
+    c.ok("6 of 6 scenarios passed" in out, "6 of 6 scenarios passed")
     try:
         root = ET.parse(os.path.join(d, "junit.xml")).getroot()
     except (OSError, ET.ParseError) as err:
@@ -678,7 +678,7 @@ def case_hsa_tests(c, d, args, db):
     cases = root.findall(".//testcase")
     failures = root.findall(".//failure")
     suites = root.findall(".//testsuite")
-    c.ok(len(suites) == 7 and len(cases) >= 17 and not failures,
+    c.ok(len(suites) == 6 and len(cases) >= 16 and not failures,
          f"JUnit: {len(suites)} suites, {len(cases)} test cases, {len(failures)} failures")
     for name in ("hillsim-ecu-safe-step", "python-ecu-slow-ramp"):
         c.ok(os.path.exists(os.path.join(d, "out", name, "plot.png")), f"{name}: plot.png written")

@@ -245,9 +245,11 @@ case_sigterm() {
 }
 
 # f. Scripted HIL tests over vcan0 (`hillsim test -i`): the shipped scenarios with built-in
-# ECUs and faults (all but engine-torque-drop-20pct, whose cycle-time assertion (10 %) judges
-# bus timing, which the emulated guest cannot give), and `hillsim ecu` and the python-can ECU
-# of examples/brake_ecu.py as separate processes; JUnit and JSON reports.
+# ECUs and faults, but two whose limits judge bus timing finer than the emulated guest gives
+# (engine-torque-drop-20pct: cycle time within 10 %; safe-step-4500: brake released within
+# 0.1 s; the guest's p99 delays are 25 to 40 ms, its worst gaps 200 ms); and `hillsim ecu`
+# (the same safe-law step) and the python-can ECU of examples/brake_ecu.py as separate
+# processes; JUnit and JSON reports.
 case_hsa_tests() {
     local d rc
     d=$(new_case hsa-tests)
@@ -256,7 +258,6 @@ case_hsa_tests() {
         "$hillsim" test -i "$iface" \
             scenarios/hsa/paper-slow-ramp.toml \
             scenarios/hsa/paper-step-4500.toml \
-            scenarios/hsa/safe-step-4500.toml \
             scenarios/hsa/dead-brake-ecu.toml \
             scenarios/hsa/frozen-brake-pressure.toml \
             scripts/vcan/scenarios/hillsim-ecu-safe-step.toml \
