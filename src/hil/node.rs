@@ -193,7 +193,7 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
                 rx_dropped.store(sup.counts().wrong_length, Ordering::Relaxed);
             }
         }
-        (sup.counts(), rx.counters())
+        sup.counts()
     });
 
     // Transmit: each message on its own schedule, from the latest snapshot.
@@ -275,11 +275,10 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
         .map_err(|_| "the transmit thread ended without a report".to_string())?
         .map_err(|e| e.to_string())?;
     let _ = tx_thread.join();
-    let (rx_counts, bus) = rx_task.await.map_err(|e| e.to_string())?;
+    let rx_counts = rx_task.await.map_err(|e| e.to_string())?;
     let loop_report = tokio::task::spawn_blocking(move || running.stop_and_join())
         .await
         .map_err(|e| e.to_string())?;
-    let _ = bus;
     let last = *last
         .lock()
         .map_err(|_| "transmit task panicked".to_string())?;
