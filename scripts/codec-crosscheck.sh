@@ -32,4 +32,4 @@ fi
 # shellcheck disable=SC2086
 "$PY" -m pip install --quiet ${PIP_USER_FLAGS:-} "cantools==$CANTOOLS_VERSION"
 "$PY" scripts/cantools-vectors.py --seed "$SEED" --per-message "$PER_MESSAGE" --out "$OUT"
-HILLSIM_VECTORS="$PWD/$OUT" cargo test --test codec_cantools_vectors -- --nocapture
+HILLSIM_VECTORS="$PWD/$OUT" cargo test --test suite codec_cantools_vectors:: -- --nocapture

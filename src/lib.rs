@@ -4,15 +4,14 @@
 //! The library holds everything; `src/main.rs` is a thin command-line front end over it.
 
 pub mod bus;
-pub mod cli;
 pub mod codec;
 pub mod config;
 pub mod control;
 pub mod ecu;
-pub mod hil;
-pub mod hsa;
+pub mod node;
 pub mod plant;
 pub mod ports;
 pub mod report;
 pub mod rt;
 pub mod sim;
+pub mod testing;

@@ -2,6 +2,8 @@
 
 use std::process::ExitCode;
 
+mod cli;
+
 use clap::{Parser, Subcommand};
 use tracing_subscriber::EnvFilter;
 
@@ -16,17 +18,17 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run an offline scenario faster than real time; write trace.csv, summary.json, plot.png.
-    Sim(hillsim::cli::sim::SimArgs),
+    Sim(cli::sim::SimArgs),
     /// The plant with a scripted engine and the paper's brake ECU on an in-process bus.
-    Demo(hillsim::cli::demo::DemoArgs),
+    Demo(cli::demo::DemoArgs),
     /// The plant in real time on a CAN interface (vcan0, can0): serve a brake ECU.
-    Run(hillsim::cli::run::RunArgs),
+    Run(cli::run::RunArgs),
     /// The reference brake ECU (a law of SPEC 10a) as a separate node on a CAN interface.
-    Ecu(hillsim::cli::ecu::EcuArgs),
+    Ecu(cli::ecu::EcuArgs),
     /// Scripted hill-start tests with pass/fail verdicts, JUnit and JSON reports.
-    Test(hillsim::cli::test::TestArgs),
+    Test(cli::test::TestArgs),
     /// DBC files: check, decode and encode frames.
-    Dbc(hillsim::cli::dbc::DbcArgs),
+    Dbc(cli::dbc::DbcArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,11 +38,11 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     match cli.command {
-        Command::Sim(args) => hillsim::cli::sim::run(&args),
-        Command::Dbc(args) => hillsim::cli::dbc::run(args),
-        Command::Demo(args) => hillsim::cli::demo::run(&args),
-        Command::Run(args) => hillsim::cli::run::run(&args),
-        Command::Ecu(args) => hillsim::cli::ecu::run(&args),
-        Command::Test(args) => hillsim::cli::test::run(&args),
+        Command::Sim(args) => cli::sim::run(&args),
+        Command::Dbc(args) => cli::dbc::run(args),
+        Command::Demo(args) => cli::demo::run(&args),
+        Command::Run(args) => cli::run::run(&args),
+        Command::Ecu(args) => cli::ecu::run(&args),
+        Command::Test(args) => cli::test::run(&args),
     }
 }

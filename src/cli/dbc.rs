@@ -2,7 +2,7 @@
 //!
 //! Owns the subcommand's arguments, the `cansend`/`candump` frame syntax (`ID#HEX`,
 //! `ID##<flags>HEX`, `(ts) iface ID#HEX`) and the text and JSON output. It must not hold codec
-//! logic: loading, encoding and decoding are `crate::codec`'s.
+//! logic: loading, encoding and decoding are `hillsim::codec`'s.
 //!
 //! Exit codes: 0 success; 1 some frames could not be decoded (each is reported, the rest are
 //! decoded); 2 a DBC file that cannot be loaded, an unknown message or signal, a value that
@@ -15,9 +15,9 @@ use std::process::ExitCode;
 use clap::{Args, Subcommand};
 use serde_json::json;
 
-use crate::codec::model::Multiplexing;
-use crate::codec::suggest::did_you_mean;
-use crate::codec::{load_file, CanId, Database, EncodeMode, Message};
+use hillsim::codec::model::Multiplexing;
+use hillsim::codec::suggest::did_you_mean;
+use hillsim::codec::{load_file, CanId, Database, EncodeMode, Message};
 
 /// Arguments of `hillsim dbc`.
 #[derive(Debug, Args)]
@@ -164,12 +164,12 @@ fn check(db: &Database) -> ExitCode {
                 s.name,
                 s.start_bit,
                 s.size,
-                if s.byte_order == crate::codec::ByteOrder::LittleEndian {
+                if s.byte_order == hillsim::codec::ByteOrder::LittleEndian {
                     1
                 } else {
                     0
                 },
-                if s.kind == crate::codec::ValueKind::Signed {
+                if s.kind == hillsim::codec::ValueKind::Signed {
                     '-'
                 } else {
                     '+'
@@ -196,7 +196,7 @@ fn check(db: &Database) -> ExitCode {
 }
 
 fn check_binding(db: &Database, path: &std::path::Path) -> ExitCode {
-    use crate::codec::{Binding, BindingSpec};
+    use hillsim::codec::{Binding, BindingSpec};
     let spec = if path.as_os_str() == "builtin" {
         Ok(BindingSpec::builtin())
     } else {
@@ -205,7 +205,7 @@ fn check_binding(db: &Database, path: &std::path::Path) -> ExitCode {
     match spec.and_then(|s| Binding::resolve(db, &s)) {
         Ok(r) => {
             println!("binding {}: ok", path.display());
-            for p in crate::ports::Port::ALL {
+            for p in hillsim::ports::Port::ALL {
                 match r.handle(p) {
                     Some(h) => {
                         let m = &db.messages[h.message];
@@ -313,7 +313,7 @@ fn signal_values(m: &Message, data: &[u8]) -> Result<Vec<(usize, u64)>, String> 
     let mut out = Vec::new();
     m.decode_bits(data, |i, bits| out.push((i, bits)))
         .map_err(|e| match e {
-            crate::codec::DecodeError::UnknownMultiplexerValue { signal, value } => format!(
+            hillsim::codec::DecodeError::UnknownMultiplexerValue { signal, value } => format!(
                 "multiplexer {} has value {value}, which selects no signals",
                 m.signals[signal].name
             ),

@@ -16,21 +16,21 @@ use std::time::{Duration, Instant, SystemTime};
 use clap::Args;
 use tokio::sync::watch;
 
-use crate::bus::{BusTime, VirtualBus};
-use crate::config::{Table, TorqueKind};
-use crate::control::brake_law::LawKind;
-use crate::ecu::task::run_ecu;
-use crate::ecu::{BrakeEcu, Ecu, EngineEcu};
-use crate::hil::bench::Bench;
-use crate::hil::candump::{CandumpLog, LogHandle, WallClock};
-use crate::hil::core::OutputSnapshot;
-use crate::hil::lockstep::{run_lockstep, LockstepConfig, NoFaults};
-use crate::hil::node::{run_node, NodeConfig};
-use crate::hil::telemetry::telemetry_text;
-use crate::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
-use crate::report::recorder::Recorder;
-use crate::report::summary::{digest, write_json, SummaryDoc};
-use crate::sim::{RunResult, Sample};
+use hillsim::bus::{BusTime, VirtualBus};
+use hillsim::config::{Table, TorqueKind};
+use hillsim::control::brake_law::LawKind;
+use hillsim::ecu::task::run_ecu;
+use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
+use hillsim::node::bench::Bench;
+use hillsim::node::candump::{CandumpLog, LogHandle, WallClock};
+use hillsim::node::core::OutputSnapshot;
+use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
+use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::telemetry::telemetry_text;
+use hillsim::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
+use hillsim::report::recorder::Recorder;
+use hillsim::report::summary::{digest, write_json, SummaryDoc};
+use hillsim::sim::{RunResult, Sample};
 
 /// Arguments of `hillsim demo`.
 #[derive(Debug, Args)]

@@ -1,6 +1,6 @@
 //! `hillsim ecu --law paper|safe -i IFACE`: the reference brake ECU as a separate node that
 //! only talks CAN. It reads EngineTorque and BodyMotion, runs a brake law of SPEC section 10a
-//! and sends BrakePressure every 10 ms (see `crate::ecu::brake`; `examples/brake_ecu.rs` is
+//! and sends BrakePressure every 10 ms (see `hillsim::ecu::brake`; `examples/brake_ecu.rs` is
 //! the same logic written out for copying).
 //!
 //! Owns the command's arguments and exit codes (0 after Ctrl-C, SIGTERM or `--duration`; 2 for
@@ -11,13 +11,13 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use crate::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
-use crate::codec::builtin_database;
-use crate::config::load_vehicle;
-use crate::control::brake_law::LawKind;
-use crate::ecu::task::run_ecu;
-use crate::ecu::BrakeEcu;
-use crate::plant::VehicleParams;
+use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
+use hillsim::codec::builtin_database;
+use hillsim::config::load_vehicle;
+use hillsim::control::brake_law::LawKind;
+use hillsim::ecu::task::run_ecu;
+use hillsim::ecu::BrakeEcu;
+use hillsim::plant::VehicleParams;
 
 /// Arguments of `hillsim ecu`.
 #[derive(Debug, Args)]

@@ -13,17 +13,17 @@ use std::time::{Duration, SystemTime};
 
 use clap::Args;
 
-use crate::bus::{socketcan_available, BusTime, SocketCanBus, SocketCanConfig};
-use crate::config::load_vehicle;
-use crate::hil::bench::Bench;
-use crate::hil::candump::{CandumpLog, WallClock};
-use crate::hil::core::OutputSnapshot;
-use crate::hil::node::{run_node, NodeConfig};
-use crate::hil::telemetry::{telemetry_json, telemetry_text};
-use crate::hil::timeouts::TimeoutPolicy;
-use crate::plant::VehicleParams;
-use crate::report::trace::TraceWriter;
-use crate::sim::Sample;
+use hillsim::bus::{socketcan_available, BusTime, SocketCanBus, SocketCanConfig};
+use hillsim::config::load_vehicle;
+use hillsim::node::bench::Bench;
+use hillsim::node::candump::{CandumpLog, WallClock};
+use hillsim::node::core::OutputSnapshot;
+use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::telemetry::{telemetry_json, telemetry_text};
+use hillsim::node::timeouts::TimeoutPolicy;
+use hillsim::plant::VehicleParams;
+use hillsim::report::trace::TraceWriter;
+use hillsim::sim::Sample;
 
 /// Arguments of `hillsim run`.
 #[derive(Debug, Args)]
@@ -57,7 +57,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = TimeoutPolicy::HoldLast)]
     pub timeout_policy: TimeoutPolicy,
     /// Input timeout, in cycle times of the input's message.
-    #[arg(long, default_value_t = crate::hil::timeouts::DEFAULT_TIMEOUT_CYCLES)]
+    #[arg(long, default_value_t = hillsim::node::timeouts::DEFAULT_TIMEOUT_CYCLES)]
     pub timeout_cycles: f64,
     /// Stop after this many seconds (default: run until Ctrl-C or SIGTERM).
     #[arg(long)]

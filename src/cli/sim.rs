@@ -3,18 +3,18 @@
 //!
 //! Owns the command's arguments, its files and exit codes: 0 on success, 2 for a bad scenario
 //! or vehicle (with file and line), 1 when an output file cannot be written. It must not
-//! simulate itself: `crate::sim` does.
+//! simulate itself: `hillsim::sim` does.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::Args;
 
-use crate::config::load_scenario;
-use crate::report::plot::{write_fig4_png, Fig4Series, PlotMarks};
-use crate::report::summary::{digest, write_json, SummaryDoc};
-use crate::report::trace::TraceWriter;
-use crate::sim::run_scenario;
+use hillsim::config::load_scenario;
+use hillsim::report::plot::{write_fig4_png, Fig4Series, PlotMarks};
+use hillsim::report::summary::{digest, write_json, SummaryDoc};
+use hillsim::report::trace::TraceWriter;
+use hillsim::sim::run_scenario;
 
 /// Arguments of `hillsim sim`.
 #[derive(Debug, Args)]

@@ -2,23 +2,23 @@
 //! [--out DIR]`: scripted hill-start tests with pass/fail verdicts.
 //!
 //! Owns the choice of runner (virtual time by default) and what each runner refuses before
-//! anything runs. It must not run or judge anything itself: the batch is `hsa::batch`, the
-//! runners `hsa::offline`, `hil::virtual_test` and `hil::bus_test`, the verdicts
-//! `hsa::evaluate`.
+//! anything runs. It must not run or judge anything itself: the batch is `testing::batch`, the
+//! runners `testing::offline`, `testing::virtual_runner` and `testing::bus_runner`, the verdicts
+//! `testing::evaluate`.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Args;
 
-use crate::config::Drive;
-use crate::hil::bus_test::record_bus;
-use crate::hil::virtual_test::record_virtual;
-use crate::hsa::batch::{run_batch, TestRunner};
-use crate::hsa::offline::OfflineRunner;
-use crate::hsa::record::TestRecord;
-use crate::hsa::scenario::{Ecu, TestScenario};
-use crate::sim::Sample;
+use hillsim::config::Drive;
+use hillsim::sim::Sample;
+use hillsim::testing::batch::{run_batch, TestRunner};
+use hillsim::testing::bus_runner::record_bus;
+use hillsim::testing::offline::OfflineRunner;
+use hillsim::testing::record::TestRecord;
+use hillsim::testing::scenario::{Ecu, TestScenario};
+use hillsim::testing::virtual_runner::record_virtual;
 
 /// Arguments of `hillsim test`.
 #[derive(Debug, Args)]
@@ -103,7 +103,7 @@ pub fn run(args: &TestArgs) -> ExitCode {
     let bus;
     let runner: &dyn TestRunner = match (&args.interface, args.offline) {
         (Some(iface), _) => {
-            if !crate::bus::socketcan_available() {
+            if !hillsim::bus::socketcan_available() {
                 eprintln!(
                     "error: cannot use {iface}: this kernel has no SocketCAN (errno 97); run \
                      with --virtual, or in the VM of scripts/vcan-vm.sh"

@@ -6,7 +6,7 @@
 //! a conversion and a multiply-add, and encoding is the reverse OR-ed into two words written
 //! once. The steps of a message lie side by side (`Message::steps`), away from the names and
 //! tables of `Signal`. Every step computes exactly what the general path of `frame` computes
-//! over `Signal` and `layout` (bit for bit; `tests/codec_proptest.rs` checks both against each
+//! over `Signal` and `layout` (bit for bit; `tests/suite/codec_proptest.rs` checks both against each
 //! other and cantools' vectors check the result), only with the choices made once at load.
 //! It must not know about multiplexing, strict encoding or value tables (that is `frame`), nor
 //! about files.

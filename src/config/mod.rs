@@ -30,6 +30,6 @@ pub use scenario::{
     DEFAULT_HOLD_FACTOR, DEFAULT_OUTPUT_EVERY_S,
 };
 pub use table::{Table, TableError};
-// For the test-scenario loader of `crate::hsa`, which shares the vehicle and stimulus forms.
+// For the test-scenario loader of `crate::testing`, which shares the vehicle and stimulus forms.
 pub(crate) use scenario::{positive, read_run_basics, RunBasics};
 pub use vehicle::{load_vehicle, parse_vehicle};

@@ -189,7 +189,7 @@ fn scenario_from_source(src: &Source) -> Result<Scenario, ConfigError> {
     })
 }
 
-/// What an offline scenario and a test scenario (`crate::hsa`) share: `name`, `description`,
+/// What an offline scenario and a test scenario (`crate::testing`) share: `name`, `description`,
 /// `duration_s`, `dt_s`, the vehicle and exactly one of `[torque]` and `[fuel]`.
 pub(crate) struct RunBasics {
     pub name: String,

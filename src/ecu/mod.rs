@@ -15,7 +15,7 @@ pub use brake::BrakeEcu;
 pub use engine::EngineEcu;
 
 use crate::bus::{BusTime, Frame, TimestampedFrame};
-pub use crate::hil::schedule::Schedule;
+pub use crate::node::schedule::Schedule;
 
 /// A node on the bus that reacts to frames and sends its own on a schedule.
 pub trait Ecu {

@@ -7,7 +7,7 @@ use std::fmt;
 
 use crate::bus::Frame;
 use crate::codec::{Database, EncodeMode, Message};
-use crate::hil::ids;
+use crate::node::ids;
 
 /// A message and the indices of the signals an ECU uses in it.
 #[derive(Debug, Clone)]

@@ -1,7 +1,7 @@
 //! Vehicle files: the shipped example equals the built-in default, and every class of bad
 //! input is refused at the right `file:line:col` with a message naming the key.
 
-mod config_support;
+use crate::config_support;
 
 use config_support::{assert_missing_file_refused, assert_refused_at, repo_file, write};
 use hillsim::config::{load_vehicle, ConfigError};

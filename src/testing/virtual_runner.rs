@@ -5,19 +5,19 @@
 //!
 //! Owns the mapping from a test scenario to the lock-step run and from the run to its record:
 //! samples every tick, arrival times of every message on the bus, the faults that fired. It
-//! must not judge: `crate::hsa::evaluate` does.
+//! must not judge: `crate::testing::evaluate` does.
 
 use crate::ecu::Ecu;
-use crate::hsa::record::TestRecord;
-use crate::hsa::scenario::TestScenario;
 use crate::plant::Plant;
 use crate::sim::Sample;
+use crate::testing::record::TestRecord;
+use crate::testing::scenario::TestScenario;
 
-use super::bench::Bench;
-use super::faults::FaultInjector;
-use super::ids;
-use super::lockstep::{run_lockstep, LockstepConfig};
-use super::test_record::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use crate::node::bench::Bench;
+use crate::node::faults::FaultInjector;
+use crate::node::ids;
+use crate::node::lockstep::{run_lockstep, LockstepConfig};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
 pub fn record_virtual(

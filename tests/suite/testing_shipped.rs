@@ -1,12 +1,12 @@
 //! The shipped test scenarios of `scenarios/hsa/`: every file parses; the built-in-law ones
 //! give their documented verdicts through the offline path; the fault-dependent ones are
 //! refused offline with a message naming what they need, and give their documented verdicts
-//! in virtual time (`hil::virtual_test`, faults applied in the plant's bus layer).
+//! in virtual time (`testing::virtual_runner`, faults applied in the plant's bus layer).
 
 use std::path::{Path, PathBuf};
 
-use hillsim::hsa::offline::{offline_scenario, record_offline, run_offline, OfflineError};
-use hillsim::hsa::{evaluate, load_test_scenario, ScenarioResult};
+use hillsim::testing::offline::{offline_scenario, record_offline, run_offline, OfflineError};
+use hillsim::testing::{evaluate, load_test_scenario, ScenarioResult};
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -24,7 +24,7 @@ fn run(name: &str) -> ScenarioResult {
     r
 }
 
-fn verdict<'a>(r: &'a ScenarioResult, name: &str) -> &'a hillsim::hsa::Verdict {
+fn verdict<'a>(r: &'a ScenarioResult, name: &str) -> &'a hillsim::testing::Verdict {
     r.verdicts
         .iter()
         .find(|v| v.name == name)
@@ -135,10 +135,10 @@ fn run_offline_exit_codes_and_reports() {
 
 fn run_virtual(name: &str) -> ScenarioResult {
     let s = load_test_scenario(&scenario(name)).expect("shipped scenario loads");
-    let record =
-        hillsim::hil::virtual_test::record_virtual(&s, |_| {}).unwrap_or_else(|e| panic!("{e}"));
+    let record = hillsim::testing::virtual_runner::record_virtual(&s, |_| {})
+        .unwrap_or_else(|e| panic!("{e}"));
     let r = evaluate(&s, &record, 0.0);
-    eprint!("{}", hillsim::hsa::console::scenario_text(&r));
+    eprint!("{}", hillsim::testing::console::scenario_text(&r));
     r
 }
 

@@ -3,7 +3,6 @@
 //! binary running as an unprivileged user with RLIMIT_RTPRIO 0.
 
 use std::os::unix::process::CommandExt;
-use std::process::Command;
 
 use hillsim::rt::{current_policy, request_realtime, RtError};
 
@@ -67,26 +66,14 @@ fn refusal_is_reported_as_not_permitted() {
         std::env::temp_dir().join(format!("hillsim-rt-priority-child-{}", std::process::id()));
     std::fs::copy(std::env::current_exe().unwrap(), &exe).expect("copy the test binary");
     std::fs::set_permissions(&exe, std::os::unix::fs::PermissionsExt::from_mode(0o755)).unwrap();
-    let out = Command::new(&exe)
-        .args([
-            "--exact",
-            "refusal_is_reported_as_not_permitted",
-            "--nocapture",
-        ])
+    let out = crate::child::command(&exe, module_path!(), "refusal_is_reported_as_not_permitted")
         .env(CHILD_ENV, "1")
         .current_dir("/")
         .uid(65534)
         .gid(65534)
         .output();
     let _ = std::fs::remove_file(&exe);
-    let out = out.expect("run the test binary as nobody");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "child failed:\n{stdout}\n{stderr}");
-    assert!(
-        stdout.contains("1 passed"),
-        "child ran no test:\n{stdout}\n{stderr}"
-    );
+    crate::child::assert_passed(&out.expect("run the test binary as nobody"));
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! Without a font (`HILLSIM_PLOT_FONT=none`, as on a machine with no fonts) the Fig. 4 picture
-//! is still written, with curves and bands and no text. Its own test binary: the font is looked
-//! for once per process.
+//! is still written, with curves and bands and no text. The test runs in a child process of its
+//! own, started with the variable set: the font is looked for once per process.
 
-mod plot_support;
+use crate::plot_support;
 
 use hillsim::report::plot::{
     write_fig4_png, PlotMarks, FONT_ENV, HEIGHT, MK_COLOUR, V_COLOUR, WIDTH, X_COLOUR,
@@ -27,8 +27,19 @@ impl Write for Capture {
 
 #[test]
 fn without_a_font_the_plot_is_written_without_text() {
-    // Edition 2021: set_var is safe; this binary has one test, so no other thread reads it.
-    std::env::set_var(FONT_ENV, "none");
+    if std::env::var(FONT_ENV).as_deref() != Ok("none") {
+        let exe = std::env::current_exe().unwrap();
+        let out = crate::child::command(
+            &exe,
+            module_path!(),
+            "without_a_font_the_plot_is_written_without_text",
+        )
+        .env(FONT_ENV, "none")
+        .output()
+        .expect("run the test binary");
+        crate::child::assert_passed(&out);
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("plot.png");
     let log = Capture::default();

@@ -10,6 +10,7 @@
 
 pub mod assertion;
 pub mod batch;
+pub mod bus_runner;
 pub mod console;
 pub mod evaluate;
 pub mod fault;
@@ -19,7 +20,9 @@ pub mod measure;
 pub mod offline;
 pub mod plot;
 pub mod record;
+pub mod record_of;
 pub mod scenario;
+pub mod virtual_runner;
 
 pub use assertion::{Assertion, Check, InputSel};
 pub use evaluate::{evaluate, judge, ScenarioResult, Verdict};

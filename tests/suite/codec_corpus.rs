@@ -1,7 +1,7 @@
 //! Every file of `../shared/dbc-corpus/cantools/` loads, or is refused with a clear error
 //! (file:line:column and what was expected); none panics.
 
-mod codec_common;
+use crate::codec_common;
 
 use std::path::PathBuf;
 

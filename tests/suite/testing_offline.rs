@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use hillsim::hsa::offline::{folder_name, record_offline, run_offline};
-use hillsim::hsa::{load_test_scenario, Direction, FaultFiring, MessageTiming};
+use hillsim::testing::offline::{folder_name, record_offline, run_offline};
+use hillsim::testing::{load_test_scenario, Direction, FaultFiring, MessageTiming};
 
 const STEP: &str = r#"duration_s = 3.0
 vehicle = "truck.toml"
@@ -154,7 +154,7 @@ fn runner_helpers_measure_periods_and_count_firings() {
          [[assert]]\nkind = \"min_rollback_m\"\nlimit = 0.1\n"
     );
     let dir = folder();
-    let s = hillsim::hsa::parse_test_scenario(&text, &dir.path().join("f.toml")).unwrap();
+    let s = hillsim::testing::parse_test_scenario(&text, &dir.path().join("f.toml")).unwrap();
     let mut f = FaultFiring::new(&s.faults[0]);
     assert_eq!((f.count, f.first_s), (0, None));
     f.fired(0.05);

@@ -5,7 +5,7 @@
 //! counters are checked (gaps and repeats counted); a value outside its DBC range is clamped
 //! and flagged; a non-finite float is refused. Accepted values land in [`LatestInputs`], a
 //! small `Copy` record the physics thread reads. It must not step the plant or decide
-//! timeouts: [`crate::hil::timeouts`] does that on the physics side, against the same clock.
+//! timeouts: [`crate::node::timeouts`] does that on the physics side, against the same clock.
 
 use std::time::Duration;
 

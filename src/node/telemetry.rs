@@ -12,7 +12,7 @@ use serde_json::{json, Map, Value};
 
 use crate::rt::Percentiles;
 
-use super::node::NodeOutcome;
+use super::realtime::NodeOutcome;
 
 fn us(ns: u64) -> f64 {
     ns as f64 / 1e3

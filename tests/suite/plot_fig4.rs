@@ -1,7 +1,7 @@
 //! The Fig. 4 PNG renderer (`hillsim::report::plot`): the picture is written at its size, shows
 //! every curve and the phases that occur, and bad input is refused with a clear error.
 
-mod plot_support;
+use crate::plot_support;
 
 use std::path::Path;
 

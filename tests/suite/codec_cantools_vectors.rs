@@ -6,7 +6,7 @@
 //! `tests/data/cantools-vectors.jsonl`; `HILLSIM_VECTORS=path` points the test at freshly
 //! generated ones (`scripts/codec-crosscheck.sh`, which CI runs).
 
-mod codec_common;
+use crate::codec_common;
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::PathBuf;

@@ -1,6 +1,6 @@
 //! `hillsim dbc check|decode|encode` as a user runs them: output and exit codes.
 
-mod codec_common;
+use crate::codec_common;
 
 use std::io::Write;
 use std::process::{Command, Output, Stdio};

@@ -5,7 +5,7 @@ use std::process::Command;
 
 use hillsim::bus::Frame;
 use hillsim::codec::builtin_database;
-use hillsim::hil::ids;
+use hillsim::node::ids;
 
 #[test]
 fn fast_demo_runs_the_closed_loop_over_frames_and_writes_its_files() {

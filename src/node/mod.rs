@@ -7,17 +7,14 @@
 //! each of those stays in its own module, and this one only wires them together.
 
 pub mod bench;
-pub mod bus_test;
 pub mod candump;
 pub mod core;
 pub mod faults;
 pub mod ids;
 pub mod inputs;
 pub mod lockstep;
-pub mod node;
 pub mod outputs;
+pub mod realtime;
 pub mod schedule;
 pub mod telemetry;
-pub mod test_record;
 pub mod timeouts;
-pub mod virtual_test;

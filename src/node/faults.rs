@@ -15,8 +15,8 @@ use std::collections::VecDeque;
 
 use crate::bus::{BusTime, Frame, TimestampedFrame};
 use crate::codec::{Database, EncodeMode, Message};
-use crate::hsa::fault::{CorruptMode, Fault, FaultKind, Rate};
-use crate::hsa::record::{Direction, FaultFiring};
+use crate::testing::fault::{CorruptMode, Fault, FaultKind, Rate};
+use crate::testing::record::{Direction, FaultFiring};
 
 use super::ids;
 use super::lockstep::PlantFrameFilter;

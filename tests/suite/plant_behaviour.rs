@@ -2,7 +2,7 @@
 //! under the paper's law, P10, every rear mode and transition, the switches D1, D3, D6, the
 //! brake lag, snapshots, and refused parameters. Energy ledger checked in every case.
 
-mod common;
+use crate::common;
 
 use common::{assert_energy, run, Brake, Run};
 use hillsim::control::brake_law::LawKind;

@@ -8,9 +8,9 @@ use hillsim::bus::{BusTime, CanId, Frame, TimestampedFrame};
 use hillsim::config::{load_scenario, Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
 use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
-use hillsim::hil::bench::Bench;
-use hillsim::hil::inputs::{RxOutcome, RxSupervisor};
-use hillsim::hil::lockstep::{run_lockstep, LockstepConfig, NoFaults};
+use hillsim::node::bench::Bench;
+use hillsim::node::inputs::{RxOutcome, RxSupervisor};
+use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
 use hillsim::plant::{Phase, VehicleParams};
 use hillsim::sim::run_scenario;
 
@@ -26,7 +26,7 @@ fn ecus(bench: &Bench) -> Vec<Box<dyn Ecu>> {
 
 fn closed_loop() -> (
     Vec<(f64, f64, Phase)>,
-    hillsim::hil::lockstep::LockstepReport,
+    hillsim::node::lockstep::LockstepReport,
 ) {
     let bench = Bench::builtin(VehicleParams::default());
     let mut ecus = ecus(&bench);

@@ -2,21 +2,21 @@
 //! xml.etree), escaping of hostile text, the JSON report, the console lines and the limit marks
 //! of the plot.
 
-mod hsa_support;
+use crate::testing_support;
 
 use std::path::Path;
 use std::process::Command;
 
-use hillsim::hsa::console::{scenario_text, tally};
-use hillsim::hsa::json::to_json;
-use hillsim::hsa::junit::{escape, to_junit};
-use hillsim::hsa::plot::limit_marks;
-use hillsim::hsa::{
+use hillsim::report::plot::Axis;
+use hillsim::testing::console::{scenario_text, tally};
+use hillsim::testing::json::to_json;
+use hillsim::testing::junit::{escape, to_junit};
+use hillsim::testing::plot::limit_marks;
+use hillsim::testing::{
     parse_test_scenario, Direction, FaultFiring, MessageTiming, PeriodStats, ScenarioResult,
     Verdict,
 };
-use hillsim::report::plot::Axis;
-use hsa_support::record_every;
+use testing_support::record_every;
 
 const HOSTILE: &str = "a<b & c>d \"q\" 'a' \u{1}\u{7}bell\ttab\nline\r\n]]> é ✓";
 
@@ -256,7 +256,7 @@ limit = 5.0
 
     let dir = tempfile::tempdir().expect("temp dir");
     let png = dir.path().join("plot.png");
-    hillsim::hsa::plot::write_plot(&png, &s, &record).expect("plot written");
+    hillsim::testing::plot::write_plot(&png, &s, &record).expect("plot written");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
 }

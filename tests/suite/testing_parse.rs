@@ -4,11 +4,11 @@
 use std::path::Path;
 
 use hillsim::config::{BrakeLaw, ConfigError, Drive, Location, TorqueKind};
-use hillsim::hsa::{
+use hillsim::plant::{Phase, RearMode};
+use hillsim::testing::{
     parse_test_scenario, Check, CorruptMode, Direction, Ecu, FaultKind, InputSel, Rate,
     TestScenario, Window,
 };
-use hillsim::plant::{Phase, RearMode};
 
 const HEAD: &str = r#"name = "t"
 duration_s = 5.0

@@ -1,17 +1,17 @@
 //! Every assertion kind, passing and failing, on synthetic records (so each check can fail),
 //! and the measurements behind them (jerk filter, periods, time in a phase).
 
-mod hsa_support;
+use crate::testing_support;
 
 use std::path::Path;
 
-use hillsim::hsa::measure::peak_jerk;
-use hillsim::hsa::{
+use hillsim::plant::{Phase, RearMode};
+use hillsim::testing::measure::peak_jerk;
+use hillsim::testing::{
     evaluate, parse_test_scenario, Direction, MessageTiming, PeriodStats, TestRecord, TestScenario,
     Verdict,
 };
-use hillsim::plant::{Phase, RearMode};
-use hsa_support::{record, M_K_ROLL, P0};
+use testing_support::{record, M_K_ROLL, P0};
 
 /// A scenario holding the given `[[assert]]` bodies.
 fn scenario(asserts: &[&str]) -> TestScenario {

@@ -7,9 +7,9 @@ use std::process::Command;
 use std::time::Duration;
 
 use hillsim::bus::{CanId, CanRx, CanTx, Frame, VirtualBus};
-use hillsim::hil::bench::Bench;
-use hillsim::hil::node::{run_node, NodeConfig};
-use hillsim::hil::telemetry::telemetry_json;
+use hillsim::node::bench::Bench;
+use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::telemetry::telemetry_json;
 use hillsim::plant::VehicleParams;
 
 fn brake_frame(bar: f64, counter: u8) -> Frame {

@@ -9,11 +9,11 @@ use std::collections::BTreeMap;
 
 use crate::config::Drive;
 use crate::ecu::{BrakeEcu, EngineEcu};
-use crate::hsa::record::{Direction, MessageTiming, RecordSample};
-use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
+use crate::testing::record::{Direction, MessageTiming, RecordSample};
+use crate::testing::scenario::{Ecu as EcuSpec, TestScenario};
 
-use super::bench::Bench;
-use super::core::OutputSnapshot;
+use crate::node::bench::Bench;
+use crate::node::core::OutputSnapshot;
 
 /// The record's sample of a published snapshot.
 pub fn sample_of(s: &OutputSnapshot) -> RecordSample {

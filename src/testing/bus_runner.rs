@@ -5,7 +5,7 @@
 //! message appeared on the bus.
 //!
 //! Owns the set-up and tear-down of such a run and the [`TestRecord`] it yields. It must not
-//! judge: `crate::hsa::evaluate` does.
+//! judge: `crate::testing::evaluate` does.
 
 use std::process::{Child, Command, Stdio};
 use std::sync::{mpsc, Arc, Mutex};
@@ -15,17 +15,17 @@ use tokio::sync::watch;
 
 use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
 use crate::ecu::task::run_ecu;
-use crate::hsa::record::TestRecord;
-use crate::hsa::scenario::{Ecu as EcuSpec, TestScenario};
 use crate::plant::Plant;
 use crate::sim::Sample;
+use crate::testing::record::TestRecord;
+use crate::testing::scenario::{Ecu as EcuSpec, TestScenario};
 
-use super::bench::Bench;
-use super::core::OutputSnapshot;
-use super::faults::FaultInjector;
-use super::ids;
-use super::node::{run_node_filtered, NodeConfig};
-use super::test_record::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use crate::node::bench::Bench;
+use crate::node::core::OutputSnapshot;
+use crate::node::faults::FaultInjector;
+use crate::node::ids;
+use crate::node::realtime::{run_node_filtered, NodeConfig};
 
 fn open(iface: &str) -> Result<SocketCanBus, String> {
     SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
@@ -82,7 +82,7 @@ pub fn record_bus(
         .map(|h| bench.db.messages[h.message].id);
     let startup_s = match &ts.ecu {
         EcuSpec::Command { startup_s, .. } => Some(*startup_s),
-        EcuSpec::Bus => Some(crate::hsa::scenario::DEFAULT_STARTUP_S),
+        EcuSpec::Bus => Some(crate::testing::scenario::DEFAULT_STARTUP_S),
         EcuSpec::Builtin { .. } => None,
     };
     let result = runtime.block_on(async {

@@ -2,8 +2,8 @@
 
 #![allow(dead_code)]
 
-use hillsim::hsa::{RecordSample, TestRecord};
 use hillsim::plant::{Phase, RearMode};
+use hillsim::testing::{RecordSample, TestRecord};
 
 /// `M_k,roll` of the synthetic records [N m].
 pub const M_K_ROLL: f64 = 8100.0;

@@ -1,7 +1,7 @@
 //! The acceptance figures of SPEC section 10 (0.5 % unless stated), at dt = 1 ms, and their
 //! agreement with dt = 0.1 ms to 1e-3 relative; the energy ledger in every case (figure 8).
 
-mod common;
+use crate::common;
 
 use common::{assert_energy, rel, run, Brake, Run};
 use hillsim::plant::{EventKind, Phase, Plant, RearMode, VehicleParams};

@@ -1,0 +1,41 @@
+//! The integration tests, in one test binary (each binary links the whole crate: one link
+//! instead of thirty). Tests that need a global allocator of their own stay apart
+//! (`tests/codec_no_alloc.rs`, `tests/config_table_alloc.rs`).
+
+mod child;
+mod codec_common;
+mod common;
+mod config_support;
+mod plot_support;
+mod testing_support;
+
+mod bus_socketcan;
+mod bus_transport;
+mod codec_cantools_vectors;
+mod codec_cli;
+mod codec_codegen_fresh;
+mod codec_corpus;
+mod codec_hillsim_dbc;
+mod codec_load_errors;
+mod codec_proptest;
+mod config_scenario;
+mod config_vehicle;
+mod demo_cli;
+mod node_lockstep;
+mod node_realtime;
+mod plant_acceptance;
+mod plant_behaviour;
+mod plot_fig4;
+mod plot_nofont;
+mod rt_loop;
+mod rt_mailbox;
+mod rt_priority;
+mod rt_transmit;
+mod rt_virtual;
+mod sim_cli;
+mod test_cli;
+mod testing_offline;
+mod testing_parse;
+mod testing_reports;
+mod testing_shipped;
+mod testing_verdicts;
