@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
-use hillsim::config::{BrakeInput, BrakeLaw, Drive as DriveSpec, Scenario, Table, TorqueKind};
+use hillsim::config::{BrakeInput, DriveInput, EcuSpec, LawKind, Scenario, Table, TorqueKind};
 use hillsim::plant::{Drive, Inputs, Phase, Plant, RearMode, VehicleParams};
 use hillsim::sim::run_scenario;
 
@@ -117,14 +117,17 @@ fn scenario_20s() -> Scenario {
         dt_s: DT,
         output_every_s: 0.01,
         vehicle: VehicleParams::default(),
-        drive: DriveSpec::Torque {
+        drive: DriveInput::Torque {
             kind: TorqueKind::Wheel,
             table: Table::new(vec![(0.0, 0.0), (10.0, 9_000.0)]).unwrap(),
         },
-        brake: BrakeInput::Law {
-            law: BrakeLaw::Paper,
+        brake: BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Paper,
             hold_factor: 1.2,
-        },
+        }),
+        seed: 0,
+        faults: Vec::new(),
+        assertions: Vec::new(),
     }
 }
 

@@ -4,7 +4,7 @@
 //! scenario at 1 kHz (closed loop with the paper's brake law, no file output) run 20 times.
 //! Usage: `cargo run --release --example profile_steps -- hold|roll|stuck|stuck_varying|scenario`.
 
-use hillsim::config::{BrakeInput, BrakeLaw, Drive as DriveSpec, Scenario, Table, TorqueKind};
+use hillsim::config::{BrakeInput, DriveInput, EcuSpec, LawKind, Scenario, Table, TorqueKind};
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
 use hillsim::sim::run_scenario;
 
@@ -19,14 +19,17 @@ fn scenario_20s() -> Scenario {
         dt_s: 1e-3,
         output_every_s: 0.01,
         vehicle: VehicleParams::default(),
-        drive: DriveSpec::Torque {
+        drive: DriveInput::Torque {
             kind: TorqueKind::Wheel,
             table: Table::new(vec![(0.0, 0.0), (10.0, 9_000.0)]).expect("valid table"),
         },
-        brake: BrakeInput::Law {
-            law: BrakeLaw::Paper,
+        brake: BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Paper,
             hold_factor: 1.2,
-        },
+        }),
+        seed: 0,
+        faults: Vec::new(),
+        assertions: Vec::new(),
     }
 }
 

@@ -28,9 +28,11 @@ use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
 use hillsim::node::realtime::{run_node, NodeConfig};
 use hillsim::node::telemetry::telemetry_text;
 use hillsim::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
+use hillsim::report::plot::PlotMarks;
 use hillsim::report::recorder::Recorder;
-use hillsim::report::summary::{digest, write_json, SummaryDoc};
-use hillsim::sim::{RunResult, Sample};
+use hillsim::report::summary::{digest, SummaryDoc};
+use hillsim::sim::{Analysis, RunResult, Sample};
+use hillsim::testing::record_of::snapshot_sample;
 
 /// Arguments of `hillsim demo`.
 #[derive(Debug, Args)]
@@ -51,9 +53,14 @@ pub struct DemoArgs {
 
 const DT: f64 = 1e-3;
 
+/// Steps per trace row.
+const ROW_EVERY: u64 = 10;
+
 /// Prints the phases as they happen and records the run.
 struct Watcher {
     rec: Recorder,
+    analysis: Analysis,
+    seen: u64,
     phase: Option<Phase>,
     ledger: EnergyLedger,
     ticks: u64,
@@ -74,13 +81,11 @@ impl Watcher {
                 s.brake_pressure_bar
             );
         }
-        self.rec.observe(
-            &Sample {
-                out: *o,
-                pressure_bar: s.brake_pressure_bar,
-            },
-            events,
-        );
+        self.analysis.observe(o, events);
+        self.seen += 1;
+        if self.seen.is_multiple_of(ROW_EVERY) {
+            self.rec.row(&snapshot_sample(s));
+        }
         self.ledger = s.ledger;
         self.ticks = s.ticks;
     }
@@ -119,19 +124,19 @@ pub fn run(args: &DemoArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let rec = match Recorder::create(
-        &args.out,
-        plant0.e(),
-        plant0.m_k_roll(),
-        plant0.outputs(),
-        10,
-    ) {
+    let mut rec = match Recorder::create(&args.out) {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: cannot write to {}: {e}", args.out.display());
+            eprintln!(
+                "error: cannot write to {}: {}",
+                args.out.display(),
+                e.reason()
+            );
             return ExitCode::from(1);
         }
     };
+    rec.row(&Sample::offline(*plant0.outputs(), 0.0));
+    let analysis = Analysis::new(plant0.e(), plant0.m_k_roll(), plant0.outputs());
     let log_path = args.out.join("demo.log");
     let wall = if args.fast {
         WallClock::new(BusTime::ZERO, SystemTime::now())
@@ -155,6 +160,8 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     let wall0 = Instant::now();
     let mut watcher = Watcher {
         rec,
+        analysis,
+        seen: 0,
         phase: None,
         ledger: EnergyLedger::default(),
         ticks: 0,
@@ -182,33 +189,27 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     };
     let lines = log.finish().unwrap_or(0);
     let (ledger, ticks) = (watcher.ledger, watcher.ticks);
-    let summary = watcher.rec.finish(
-        ledger,
-        "hillsim demo: paper's brake law, wheel-torque ramp, over CAN frames",
-        |path, s| {
-            write_json(
-                path,
-                &SummaryDoc {
-                    scenario: "demo",
-                    scenario_file: "built-in demo".into(),
-                    dt_s: DT,
-                    steps: ticks,
-                    ended_by_stall: false,
-                    summary: s,
-                },
-            )
-        },
-    );
-    let summary = match summary {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!(
-                "error: cannot write the results in {}: {e}",
-                args.out.display()
-            );
-            return ExitCode::from(1);
-        }
+    let summary = watcher.analysis.finish(ledger);
+    let doc = SummaryDoc {
+        scenario: "demo",
+        scenario_file: "built-in demo".into(),
+        dt_s: DT,
+        steps: ticks,
+        ended_by_stall: false,
+        summary: &summary,
     };
+    if let Err(e) = watcher.rec.finish(
+        "hillsim demo: paper's brake law, wheel-torque ramp, over CAN frames",
+        &PlotMarks::default(),
+        Some(&doc),
+    ) {
+        eprintln!(
+            "error: cannot write the results in {}: {}",
+            args.out.display(),
+            e.reason()
+        );
+        return ExitCode::from(1);
+    }
     print!(
         "{}",
         digest(

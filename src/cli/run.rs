@@ -23,7 +23,7 @@ use hillsim::node::telemetry::{telemetry_json, telemetry_text};
 use hillsim::node::timeouts::TimeoutPolicy;
 use hillsim::plant::VehicleParams;
 use hillsim::report::trace::TraceWriter;
-use hillsim::sim::Sample;
+use hillsim::testing::record_of::snapshot_sample;
 
 /// Arguments of `hillsim run`.
 #[derive(Debug, Args)]
@@ -151,11 +151,8 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
             return Ok(());
         };
         for s in snap_rx {
-            w.row(&Sample {
-                out: s.outputs,
-                pressure_bar: s.brake_pressure_bar,
-            })
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            w.row(&snapshot_sample(&s))
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         }
         w.finish()
             .map(|_| ())

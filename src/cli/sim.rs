@@ -1,9 +1,10 @@
 //! `hillsim sim SCENARIO [--out DIR]`: an offline run, faster than real time, writing
 //! `trace.csv`, `summary.json` and `plot.png`.
 //!
-//! Owns the command's arguments, its files and exit codes: 0 on success, 2 for a bad scenario
-//! or vehicle (with file and line), 1 when an output file cannot be written. It must not
-//! simulate itself: `hillsim::sim` does.
+//! Owns the command's arguments and exit codes: 0 on success, 2 for a bad scenario or vehicle
+//! (with file and line) or one that needs a bus (faults, an ECU outside hillsim), 1 when an
+//! output file cannot be written. It must not simulate nor write files itself: `hillsim::sim`
+//! runs, `hillsim::report::recorder` writes.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -11,15 +12,16 @@ use std::process::ExitCode;
 use clap::Args;
 
 use hillsim::config::load_scenario;
-use hillsim::report::plot::{write_fig4_png, Fig4Series, PlotMarks};
-use hillsim::report::summary::{digest, write_json, SummaryDoc};
-use hillsim::report::trace::TraceWriter;
+use hillsim::report::plot::PlotMarks;
+use hillsim::report::recorder::{plot_title, Recorder};
+use hillsim::report::summary::{digest, SummaryDoc};
 use hillsim::sim::run_scenario;
 
 /// Arguments of `hillsim sim`.
 #[derive(Debug, Args)]
 pub struct SimArgs {
-    /// Scenario file (TOML), e.g. scenarios/paper-fig4a.toml.
+    /// Scenario file (TOML), e.g. scenarios/paper-fig4a.toml; a test scenario runs too when
+    /// its ECU is built in and it has no faults (its assertions are not judged).
     pub scenario: PathBuf,
     /// Output folder for trace.csv, summary.json and plot.png [default: out/<scenario name>].
     #[arg(long)]
@@ -35,43 +37,34 @@ pub fn run(args: &SimArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let needs = scenario.needs_bus();
+    if !needs.is_empty() {
+        eprintln!(
+            "error: {}: hillsim sim runs without a bus, and this scenario needs one: {} (run it \
+             with hillsim test -i IFACE)",
+            args.scenario.display(),
+            needs.join("; ")
+        );
+        return ExitCode::from(2);
+    }
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    if let Err(e) = std::fs::create_dir_all(&out) {
-        eprintln!("error: cannot create output folder {}: {e}", out.display());
-        return ExitCode::from(1);
-    }
-    let trace_path = out.join("trace.csv");
-    let mut trace = match TraceWriter::create(&trace_path) {
-        Ok(t) => t,
+    let mut rec = match Recorder::create(&out) {
+        Ok(r) => r,
         Err(e) => {
-            eprintln!("error: cannot write {}: {e}", trace_path.display());
+            eprintln!("error: {e}");
             return ExitCode::from(1);
         }
     };
-    let mut write_error = None;
-    let mut series = Fig4Series::default();
-    let result = run_scenario(&scenario, |s| {
-        if write_error.is_none() {
-            write_error = trace.row(s).err();
-        }
-        let o = &s.out;
-        series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
-    });
-    let result = match result {
+    let result = match run_scenario(&scenario, |s| rec.row(s)) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {}: {e}", args.scenario.display());
             return ExitCode::from(2);
         }
     };
-    if let Some(e) = write_error.or_else(|| trace.finish().err()) {
-        eprintln!("error: cannot write {}: {e}", trace_path.display());
-        return ExitCode::from(1);
-    }
-    let summary_path = out.join("summary.json");
     let doc = SummaryDoc {
         scenario: &scenario.name,
         scenario_file: scenario.path.display().to_string(),
@@ -80,17 +73,10 @@ pub fn run(args: &SimArgs) -> ExitCode {
         ended_by_stall: result.stalled,
         summary: &result.summary,
     };
-    if let Err(e) = write_json(&summary_path, &doc) {
-        eprintln!("error: cannot write {}: {e}", summary_path.display());
-        return ExitCode::from(1);
-    }
-    let plot_path = out.join("plot.png");
-    let title = if scenario.description.is_empty() {
-        scenario.name.clone()
-    } else {
-        format!("{}: {}", scenario.name, scenario.description)
-    };
-    if let Err(e) = write_fig4_png(&plot_path, &title, &series, &PlotMarks::default()) {
+    let (trace_path, summary_path, plot_path) =
+        (rec.trace_path(), rec.summary_path(), rec.plot_path());
+    let title = plot_title(&scenario.name, &scenario.description);
+    if let Err(e) = rec.finish(&title, &PlotMarks::default(), Some(&doc)) {
         eprintln!("error: {e}");
         return ExitCode::from(1);
     }

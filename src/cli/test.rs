@@ -1,8 +1,8 @@
 //! `hillsim test SCENARIO... [-i IFACE | --virtual | --offline] [--junit F] [--json F]
 //! [--out DIR]`: scripted hill-start tests with pass/fail verdicts.
 //!
-//! Owns the choice of runner (virtual time by default) and what each runner refuses before
-//! anything runs. It must not run or judge anything itself: the batch is `testing::batch`, the
+//! Owns the choice of runner (virtual time by default) and what each bus runner refuses before
+//! anything runs. It must not run or judge anything itself: the batch is `report::batch`, the
 //! runners `testing::offline`, `testing::virtual_runner` and `testing::bus_runner`, the verdicts
 //! `testing::evaluate`.
 
@@ -11,14 +11,12 @@ use std::process::ExitCode;
 
 use clap::Args;
 
-use hillsim::config::Drive;
+use hillsim::config::{DriveInput, EcuSpec, Scenario};
+use hillsim::report::batch::run_batch;
 use hillsim::sim::Sample;
-use hillsim::testing::batch::{run_batch, TestRunner};
 use hillsim::testing::bus_runner::record_bus;
-use hillsim::testing::offline::OfflineRunner;
-use hillsim::testing::record::TestRecord;
-use hillsim::testing::scenario::{Ecu, TestScenario};
 use hillsim::testing::virtual_runner::record_virtual;
+use hillsim::testing::{OfflineRunner, TestRecord, TestRunner};
 
 /// Arguments of `hillsim test`.
 #[derive(Debug, Args)]
@@ -46,12 +44,22 @@ pub struct TestArgs {
     pub out: Option<PathBuf>,
 }
 
-fn fuel_refusal(ts: &TestScenario) -> Option<String> {
-    matches!(ts.drive, Drive::Fuel { .. }).then(|| {
+fn fuel_refusal(s: &Scenario) -> Option<String> {
+    matches!(s.drive, DriveInput::Fuel { .. }).then(|| {
         format!(
             "{}: [fuel] drives the offline engine model, which has no CAN side; run it with \
              --offline or give a [torque] table",
-            ts.path.display()
+            s.path.display()
+        )
+    })
+}
+
+fn pressure_table_refusal(s: &Scenario) -> Option<String> {
+    s.ecu().is_none().then(|| {
+        format!(
+            "{}: [brake] points is a pressure table, not an ECU on the bus: run it with \
+             --offline, or name the ECU under test in [ecu]",
+            s.path.display()
         )
     })
 }
@@ -60,24 +68,21 @@ fn fuel_refusal(ts: &TestScenario) -> Option<String> {
 struct VirtualRunner;
 
 impl TestRunner for VirtualRunner {
-    fn refuses(&self, ts: &TestScenario) -> Option<String> {
-        fuel_refusal(ts).or_else(|| {
-            (!matches!(ts.ecu, Ecu::Builtin { .. })).then(|| {
-                format!(
+    fn refuses(&self, s: &Scenario) -> Option<String> {
+        fuel_refusal(s)
+            .or_else(|| pressure_table_refusal(s))
+            .or_else(|| match s.ecu() {
+                Some(e) if !matches!(e, EcuSpec::Builtin { .. }) => Some(format!(
                     "{}: [ecu] kind = \"{}\" is an ECU outside hillsim: run it with -i IFACE",
-                    ts.path.display(),
-                    ts.ecu.kind_name()
-                )
+                    s.path.display(),
+                    e.kind_name()
+                )),
+                _ => None,
             })
-        })
     }
 
-    fn record(
-        &self,
-        ts: &TestScenario,
-        row: &mut dyn FnMut(&Sample),
-    ) -> Result<TestRecord, String> {
-        record_virtual(ts, row)
+    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
+        record_virtual(s, row)
     }
 }
 
@@ -85,16 +90,12 @@ impl TestRunner for VirtualRunner {
 struct BusRunner(String);
 
 impl TestRunner for BusRunner {
-    fn refuses(&self, ts: &TestScenario) -> Option<String> {
-        fuel_refusal(ts)
+    fn refuses(&self, s: &Scenario) -> Option<String> {
+        fuel_refusal(s).or_else(|| pressure_table_refusal(s))
     }
 
-    fn record(
-        &self,
-        ts: &TestScenario,
-        row: &mut dyn FnMut(&Sample),
-    ) -> Result<TestRecord, String> {
-        record_bus(ts, &self.0, row)
+    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
+        record_bus(s, &self.0, row)
     }
 }
 

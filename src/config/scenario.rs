@@ -1,17 +1,24 @@
-//! Offline scenario files: run length and step, the vehicle, and the torque (or fuel) and
-//! brake inputs of an offline run.
+//! Scenario files: the one run description. Run length and step, the vehicle, what drives
+//! the front axle and what operates the rear brake; for a test, also the ECU under test, the
+//! faults and the assertions.
 //!
-//! Owns the scenario format (documented in `scenarios/*.toml` and in `crate::config`), its
-//! defaults and its rules, and the [`Scenario`] it produces. It must not run anything: the
-//! simulation and the brake controllers of SPEC section 10a live elsewhere and read a
-//! [`Scenario`]. Vehicle keys are read by `super::vehicle`.
+//! Owns the scenario format (documented in `crate::config`, `scenarios/*.toml` and
+//! `scenarios/hsa/*.toml`), its top-level keys, defaults and rules, and the [`Scenario`] it
+//! produces. It must not run anything: the offline loop (`crate::sim`) and the test runners
+//! (`crate::testing`) read a [`Scenario`] and each says what it cannot run. The stimulus and
+//! ECU tables are read by `super::inputs`, `[[fault]]` by `super::fault`, `[[assert]]` by
+//! `super::assertion`, vehicle keys by `super::vehicle`.
 
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
+use super::assertion::{read_assertion, Assertion, Check};
 use super::error::ConfigError;
-use super::table::{Table, TableError};
+use super::fault::{read_fault, Fault};
+use super::inputs::{
+    read_brake, read_ecu, read_fuel, read_torque, BrakeInput, DriveInput, EcuSpec,
+};
 use super::toml_reader::{Entry, Fields, Source};
+use super::values::{array_of_tables, non_empty, non_negative_integer, positive};
 use super::vehicle::{apply_overrides, check, read_vehicle_source, Origins};
 use crate::plant::VehicleParams;
 
@@ -19,13 +26,11 @@ use crate::plant::VehicleParams;
 pub const DEFAULT_DT_S: f64 = 0.001;
 /// Default output interval [s] when `output_every_s` is not written.
 pub const DEFAULT_OUTPUT_EVERY_S: f64 = 0.01;
-/// Default factor of the brake laws' holding torque over `G_a sin(alpha) r_dh` (SPEC 10a).
-pub const DEFAULT_HOLD_FACTOR: f64 = 1.2;
 
 /// How far `output_every_s / dt_s` may lie from a whole number.
 const MULTIPLE_TOLERANCE: f64 = 1e-9;
 
-/// A checked offline scenario.
+/// A checked scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
     /// `name`, or the file's stem.
@@ -45,9 +50,15 @@ pub struct Scenario {
     /// The vehicle, validated.
     pub vehicle: VehicleParams,
     /// Torque input or fuel supply.
-    pub drive: Drive,
-    /// Brake pressure input or brake law.
+    pub drive: DriveInput,
+    /// Brake pressure table, or the ECU that commands the pressure.
     pub brake: BrakeInput,
+    /// Seed of the random faults.
+    pub seed: u64,
+    /// Faults, in file order.
+    pub faults: Vec<Fault>,
+    /// Assertions, in file order.
+    pub assertions: Vec<Assertion>,
 }
 
 impl Scenario {
@@ -66,54 +77,78 @@ impl Scenario {
             steps.ceil() as u64
         }
     }
-}
 
-/// What drives the front axle.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Drive {
-    /// A torque table [N m] over time [s] (SPEC section 3).
-    Torque { kind: TorqueKind, table: Table },
-    /// The offline engine, governor and clutch of SPEC section 7 at fuel supply `h` in 0..=1.
-    Fuel { supply: f64 },
-}
+    /// The ECU that operates the brake (`None` for a pressure table).
+    pub fn ecu(&self) -> Option<&EcuSpec> {
+        match &self.brake {
+            BrakeInput::Ecu(e) => Some(e),
+            BrakeInput::Pressure(_) => None,
+        }
+    }
 
-/// Where a torque table applies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TorqueKind {
-    /// Wheel torque `M_k` at the front axle.
-    Wheel,
-    /// Torque into the transmission `T_in`; `M_k` follows from `u_tr`, `eta_tr` (SPEC 3).
-    Transmission,
-}
+    /// Why a run without a bus cannot play this scenario (empty when it can): faults act on
+    /// frames, and an ECU outside hillsim talks only over the bus.
+    pub fn needs_bus(&self) -> Vec<String> {
+        let mut needs = Vec::new();
+        if !self.faults.is_empty() {
+            let n = self.faults.len();
+            let entries = if n == 1 { "entry" } else { "entries" };
+            needs.push(format!("faults ({n} [[fault]] {entries})"));
+        }
+        if let Some(ecu) = self.ecu().filter(|e| !matches!(e, EcuSpec::Builtin { .. })) {
+            needs.push(format!("ecu kind = \"{}\"", ecu.kind_name()));
+        }
+        needs
+    }
 
-/// How the rear brake is operated.
-#[derive(Debug, Clone, PartialEq)]
-pub enum BrakeInput {
-    /// Chamber pressure `p` [bar] over time [s].
-    Pressure(Table),
-    /// A closed-loop brake law of SPEC section 10a, holding with
-    /// `M_tb = hold_factor G_a sin(alpha) r_dh` until it releases.
-    Law { law: BrakeLaw, hold_factor: f64 },
+    /// Why this scenario cannot be judged without a bus runner (empty when the offline path
+    /// can): what [`Scenario::needs_bus`] says, and assertions on bus behaviour.
+    pub fn bus_requirements(&self) -> Vec<String> {
+        let mut needs = self.needs_bus();
+        for a in &self.assertions {
+            if matches!(
+                a.check,
+                Check::CycleTime { .. }
+                    | Check::NoInputTimeout { .. }
+                    | Check::ExpectInputTimeout { .. }
+            ) {
+                needs.push(format!(
+                    "assertion `{}` (line {}) measures the bus",
+                    a.name, a.location.line
+                ));
+            }
+        }
+        needs
+    }
 }
-
-/// The brake laws of SPEC section 10a (the controller's own enum: one list of laws).
-pub use crate::control::brake_law::LawKind as BrakeLaw;
 
 /// Reads and checks a scenario file; a vehicle file it names is read relative to the
 /// scenario's folder.
 pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigError> {
-    let src = Source::read(path)?;
-    scenario_from_source(&src)
+    from_source(&Source::read(path)?, false)
 }
 
 /// Like [`load_scenario`], for a file's text already in memory; `path` names it in errors and
 /// its folder anchors a relative vehicle file.
 pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ConfigError> {
-    let src = Source {
+    from_source(&in_memory(text, path), false)
+}
+
+/// [`load_scenario`] for a test: the scenario must hold at least one `[[assert]]` entry.
+pub fn load_test_scenario(path: &Path) -> Result<Scenario, ConfigError> {
+    from_source(&Source::read(path)?, true)
+}
+
+/// [`parse_scenario`] for a test: the scenario must hold at least one `[[assert]]` entry.
+pub fn parse_test_scenario(text: &str, path: &Path) -> Result<Scenario, ConfigError> {
+    from_source(&in_memory(text, path), true)
+}
+
+fn in_memory(text: &str, path: &Path) -> Source {
+    Source {
         path: path.to_path_buf(),
         text: text.to_string(),
-    };
-    scenario_from_source(&src)
+    }
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -126,86 +161,17 @@ const TOP_KEYS: &[&str] = &[
     "torque",
     "fuel",
     "brake",
+    "ecu",
+    "seed",
+    "fault",
+    "assert",
 ];
 
-fn scenario_from_source(src: &Source) -> Result<Scenario, ConfigError> {
+fn from_source(src: &Source, test: bool) -> Result<Scenario, ConfigError> {
     let doc = src.parse()?;
     let mut top = Fields::new(src, doc.get_ref(), 0..0, String::new());
     top.refuse_unknown(TOP_KEYS)?;
 
-    let RunBasics {
-        name,
-        description,
-        duration_s,
-        dt_s,
-        vehicle,
-        vehicle_file,
-        drive,
-    } = read_run_basics(src, &mut top)?;
-    let output_every_s = match top.get("output_every_s") {
-        Some(e) => {
-            let out = positive(&e)?;
-            check_output_interval(&e, out, dt_s)?;
-            out
-        }
-        None => {
-            // The default must suit the step the user chose; refuse rather than silently
-            // pick another interval.
-            let ratio = DEFAULT_OUTPUT_EVERY_S / dt_s;
-            if ratio < 1.0 - MULTIPLE_TOLERANCE || !is_whole(ratio) {
-                let e = top
-                    .get("dt_s")
-                    .expect("only a written dt_s can break the default");
-                return Err(e.error(format_args!(
-                    "= {dt_s} s is not a whole fraction of the default output_every_s = \
-                     {DEFAULT_OUTPUT_EVERY_S} s; write output_every_s as a whole number of steps"
-                )));
-            }
-            DEFAULT_OUTPUT_EVERY_S
-        }
-    };
-
-    let brake = match top.get("brake") {
-        Some(b) => read_brake(&b)?,
-        None => {
-            return Err(top.error(
-                "the file lacks the required table [brake] (write `points = [[0.0, 0.0]]` \
-                 under it for no brake)",
-            ))
-        }
-    };
-
-    Ok(Scenario {
-        name,
-        description,
-        path: src.path.clone(),
-        vehicle_file,
-        duration_s,
-        dt_s,
-        output_every_s,
-        vehicle,
-        drive,
-        brake,
-    })
-}
-
-/// What an offline scenario and a test scenario (`crate::testing`) share: `name`, `description`,
-/// `duration_s`, `dt_s`, the vehicle and exactly one of `[torque]` and `[fuel]`.
-pub(crate) struct RunBasics {
-    pub name: String,
-    pub description: String,
-    pub duration_s: f64,
-    pub dt_s: f64,
-    pub vehicle: VehicleParams,
-    pub vehicle_file: Option<PathBuf>,
-    pub drive: Drive,
-}
-
-/// Reads the shared keys of `top` (the file's top-level table).
-pub(crate) fn read_run_basics(
-    src: &Source,
-    top: &mut Fields<'_, '_>,
-) -> Result<RunBasics, ConfigError> {
     let name = match top.get("name") {
         Some(e) => non_empty(&e)?.to_string(),
         None => src
@@ -218,7 +184,53 @@ pub(crate) fn read_run_basics(
         Some(e) => e.string()?.to_string(),
         None => String::new(),
     };
+    let (duration_s, dt_s) = read_times(&mut top)?;
+    let (vehicle, vehicle_file) = read_vehicle(src, top.get("vehicle"))?;
+    let drive = read_drive(src, &mut top, &vehicle)?;
+    let output_every_s = read_output_interval(&mut top, dt_s)?;
+    let brake = read_brake_side(&mut top)?;
+    let seed = match top.get("seed") {
+        Some(e) => non_negative_integer(&e)?,
+        None => 0,
+    };
+    let mut faults = Vec::new();
+    if let Some(f) = top.get("fault") {
+        for (index, item) in array_of_tables(&f, "fault")? {
+            faults.push(read_fault(item, index, duration_s)?);
+        }
+    }
+    let mut assertions = Vec::new();
+    if let Some(a) = top.get("assert") {
+        for (index, item) in array_of_tables(&a, "assert")? {
+            assertions.push(read_assertion(item, index)?);
+        }
+    }
+    if test && assertions.is_empty() {
+        return Err(top.error(
+            "the file has no [[assert]] entry: a test scenario needs at least one assertion \
+             to give a verdict",
+        ));
+    }
 
+    Ok(Scenario {
+        name,
+        description,
+        path: src.path.clone(),
+        vehicle_file,
+        duration_s,
+        dt_s,
+        output_every_s,
+        vehicle,
+        drive,
+        brake,
+        seed,
+        faults,
+        assertions,
+    })
+}
+
+/// `duration_s` and `dt_s`.
+fn read_times(top: &mut Fields<'_, '_>) -> Result<(f64, f64), ConfigError> {
     let duration = top.require("duration_s", "simulated time in seconds")?;
     let duration_s = positive(&duration)?;
     let dt_s = match top.get("dt_s") {
@@ -238,8 +250,15 @@ pub(crate) fn read_run_basics(
         }
         None => DEFAULT_DT_S,
     };
-    let (vehicle, vehicle_file) = read_vehicle(src, top.get("vehicle"))?;
+    Ok((duration_s, dt_s))
+}
 
+/// Exactly one of `[torque]` and `[fuel]`.
+fn read_drive(
+    src: &Source,
+    top: &mut Fields<'_, '_>,
+    vehicle: &VehicleParams,
+) -> Result<DriveInput, ConfigError> {
     let drive = match (top.get("torque"), top.get("fuel")) {
         (Some(t), Some(f)) => {
             let second = if f.key_span.start > t.key_span.start {
@@ -261,39 +280,61 @@ pub(crate) fn read_run_basics(
             ))
         }
     };
-    if matches!(drive, Drive::Fuel { .. }) && vehicle.clutch_locked {
+    if matches!(drive, DriveInput::Fuel { .. }) && vehicle.clutch_locked {
         tracing::warn!(
             "{}: vehicle.clutch_locked applies to torque input only; with [fuel] the clutch \
              model of SPEC section 7 decides",
             src.path.display()
         );
     }
-
-    Ok(RunBasics {
-        name,
-        description,
-        duration_s,
-        dt_s,
-        vehicle,
-        vehicle_file,
-        drive,
-    })
+    Ok(drive)
 }
 
-fn non_empty<'a>(e: &Entry<'a, '_>) -> Result<&'a str, ConfigError> {
-    let s = e.string()?;
-    if s.trim().is_empty() {
-        return Err(e.error("must not be empty"));
+/// `output_every_s`, or the default when it suits the step.
+fn read_output_interval(top: &mut Fields<'_, '_>, dt_s: f64) -> Result<f64, ConfigError> {
+    match top.get("output_every_s") {
+        Some(e) => {
+            let out = positive(&e)?;
+            check_output_interval(&e, out, dt_s)?;
+            Ok(out)
+        }
+        None => {
+            // The default must suit the step the user chose; refuse rather than silently
+            // pick another interval.
+            let ratio = DEFAULT_OUTPUT_EVERY_S / dt_s;
+            if ratio < 1.0 - MULTIPLE_TOLERANCE || !is_whole(ratio) {
+                let e = top
+                    .get("dt_s")
+                    .expect("only a written dt_s can break the default");
+                return Err(e.error(format_args!(
+                    "= {dt_s} s is not a whole fraction of the default output_every_s = \
+                     {DEFAULT_OUTPUT_EVERY_S} s; write output_every_s as a whole number of steps"
+                )));
+            }
+            Ok(DEFAULT_OUTPUT_EVERY_S)
+        }
     }
-    Ok(s)
 }
 
-pub(crate) fn positive(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
-    let x = e.finite_number()?;
-    if x <= 0.0 {
-        return Err(e.error(format_args!("must be greater than 0, found {x}")));
+/// Exactly one of `[brake]` (a pressure table or a built-in law) and `[ecu]`.
+fn read_brake_side(top: &mut Fields<'_, '_>) -> Result<BrakeInput, ConfigError> {
+    match (top.get("brake"), top.get("ecu")) {
+        (Some(b), Some(_)) => Err(b.key_error(
+            "is an offline-scenario key and cannot be given together with [ecu]: a test \
+             scenario names the ECU under test in [ecu] (kind = \"builtin\" with law = \
+             \"paper\" or \"safe\")",
+        )),
+        (Some(b), None) => read_brake(&b),
+        (None, Some(e)) => Ok(BrakeInput::Ecu(read_ecu(&e)?)),
+        (None, None) if top.get("assert").is_some() => Err(top.error(
+            "the file lacks the required table [ecu] (the ECU under test: \
+             kind = \"builtin\", \"bus\" or \"command\")",
+        )),
+        (None, None) => Err(top.error(
+            "the file lacks the required table [brake] (write `points = [[0.0, 0.0]]` \
+             under it for no brake)",
+        )),
     }
-    Ok(x)
 }
 
 fn is_whole(ratio: f64) -> bool {
@@ -374,125 +415,4 @@ fn read_vehicle(
         entry.key_error(format_args!("gives an invalid vehicle: {e} ({whence})"))
     })?;
     Ok((params, vehicle_file))
-}
-
-const TORQUE_KEYS: &[&str] = &["kind", "points"];
-const FUEL_KEYS: &[&str] = &["supply"];
-const BRAKE_KEYS: &[&str] = &["points", "law", "hold_factor"];
-
-fn read_torque(entry: &Entry<'_, '_>) -> Result<Drive, ConfigError> {
-    let mut t = entry.table()?;
-    t.refuse_unknown(TORQUE_KEYS)?;
-    let kind_entry = t.require("kind", "\"wheel\" or \"transmission\"")?;
-    let kind = match kind_entry.string()? {
-        "wheel" => TorqueKind::Wheel,
-        "transmission" => TorqueKind::Transmission,
-        other => {
-            return Err(kind_entry.error(format_args!(
-                "must be \"wheel\" or \"transmission\", found \"{other}\""
-            )))
-        }
-    };
-    let points = t.require("points", "[[t_s, N_m], ...]")?;
-    let table = read_table(&points, "N m", false)?;
-    Ok(Drive::Torque { kind, table })
-}
-
-fn read_fuel(entry: &Entry<'_, '_>) -> Result<Drive, ConfigError> {
-    let mut f = entry.table()?;
-    f.refuse_unknown(FUEL_KEYS)?;
-    let supply_entry = f.require("supply", "fuel supply fraction, 0 to 1")?;
-    let supply = supply_entry.finite_number()?;
-    if !(0.0..=1.0).contains(&supply) {
-        return Err(supply_entry.error(format_args!(
-            "must lie between 0 and 1 (a fraction of full supply; 0.15 is 15 %), found {supply}"
-        )));
-    }
-    Ok(Drive::Fuel { supply })
-}
-
-fn read_brake(entry: &Entry<'_, '_>) -> Result<BrakeInput, ConfigError> {
-    let mut b = entry.table()?;
-    b.refuse_unknown(BRAKE_KEYS)?;
-    let points = b.get("points");
-    let law = b.get("law");
-    let hold = b.get("hold_factor");
-    let input = match (points, law) {
-        (Some(p), Some(l)) => {
-            let second = if l.key_span.start > p.key_span.start {
-                &l
-            } else {
-                &p
-            };
-            return Err(second.key_error(
-                "cannot be given together with the other of brake.points and brake.law",
-            ));
-        }
-        (Some(p), None) => {
-            if let Some(h) = hold {
-                return Err(h.key_error("applies only to a brake law (brake.law), not to points"));
-            }
-            BrakeInput::Pressure(read_table(&p, "bar", true)?)
-        }
-        (None, Some(l)) => {
-            let law = match l.string()? {
-                "paper" => BrakeLaw::Paper,
-                "safe" => BrakeLaw::Safe,
-                other => {
-                    return Err(l.error(format_args!(
-                        "must be \"paper\" or \"safe\" (SPEC section 10a), found \"{other}\""
-                    )))
-                }
-            };
-            let hold_factor = match hold {
-                Some(h) => positive(&h)?,
-                None => DEFAULT_HOLD_FACTOR,
-            };
-            BrakeInput::Law { law, hold_factor }
-        }
-        (None, None) => {
-            return Err(b.error(
-                "[brake] needs either `points = [[t_s, bar], ...]` or `law = \"paper\"` / \
-                 `law = \"safe\"`",
-            ))
-        }
-    };
-    Ok(input)
-}
-
-/// A piecewise-linear table from `[[t_s, value], ...]`; times must not be negative, and
-/// values neither when `non_negative`.
-fn read_table(entry: &Entry<'_, '_>, unit: &str, non_negative: bool) -> Result<Table, ConfigError> {
-    let pairs = entry.pairs()?;
-    let at = |span: &Range<usize>, i: usize, why: String| {
-        entry
-            .src
-            .error(span.clone(), format!("`{}` point {i}: {why}", entry.name))
-    };
-    for (i, ((t, y), span)) in pairs.iter().enumerate() {
-        if t.is_finite() && *t < 0.0 {
-            return Err(at(
-                span,
-                i,
-                format!("time {t} s is negative; the run starts at t = 0"),
-            ));
-        }
-        if non_negative && y.is_finite() && *y < 0.0 {
-            return Err(at(span, i, format!("{y} {unit} is negative")));
-        }
-    }
-    let spans: Vec<Range<usize>> = pairs.iter().map(|(_, s)| s.clone()).collect();
-    Table::new(pairs.into_iter().map(|(p, _)| p).collect()).map_err(|e| match e {
-        TableError::Empty => entry.error("needs at least one [t_s, value] point"),
-        TableError::NotFinite { index } => at(
-            &spans[index],
-            index,
-            format!("time [s] and value [{unit}] must be finite numbers"),
-        ),
-        TableError::NotIncreasing { index } => at(
-            &spans[index],
-            index,
-            "time must be greater than the previous point's (times strictly increase)".to_string(),
-        ),
-    })
 }

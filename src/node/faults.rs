@@ -15,8 +15,8 @@ use std::collections::VecDeque;
 
 use crate::bus::{BusTime, Frame, TimestampedFrame};
 use crate::codec::{Database, EncodeMode, Message};
-use crate::testing::fault::{CorruptMode, Fault, FaultKind, Rate};
-use crate::testing::record::{Direction, FaultFiring};
+use crate::config::{CorruptMode, Fault, FaultKind, MessageDirection, Rate};
+use crate::sim::FaultFiring;
 
 use super::ids;
 use super::lockstep::PlantFrameFilter;
@@ -147,7 +147,7 @@ impl FaultInjector {
     fn apply(
         &mut self,
         now: BusTime,
-        direction: Direction,
+        direction: MessageDirection,
         mut frame: Frame,
     ) -> Option<(Frame, u64)> {
         let t = now.as_nanos().saturating_sub(self.origin.as_nanos()) as f64 * 1e-9;
@@ -265,7 +265,7 @@ impl PlantFrameFilter for FaultInjector {
         frame: TimestampedFrame,
         out: &mut Vec<TimestampedFrame>,
     ) {
-        if let Some((f, delay)) = self.apply(now, Direction::Rx, frame.frame) {
+        if let Some((f, delay)) = self.apply(now, MessageDirection::Rx, frame.frame) {
             if delay == 0 {
                 out.push(TimestampedFrame {
                     t: frame.t,
@@ -289,7 +289,7 @@ impl PlantFrameFilter for FaultInjector {
     }
 
     fn on_send(&mut self, now: BusTime, frame: Frame) -> Option<Frame> {
-        let (f, delay) = self.apply(now, Direction::Tx, frame)?;
+        let (f, delay) = self.apply(now, MessageDirection::Tx, frame)?;
         if delay == 0 {
             return Some(f);
         }

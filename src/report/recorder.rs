@@ -1,56 +1,70 @@
-//! A run being recorded: rows into `trace.csv`, the series for `plot.png`, and the analysis
-//! for `summary.json`, fed one step at a time and written at the end.
+//! A run's output folder: `trace.csv` row by row, then `summary.json` (when the run has a
+//! summary) and `plot.png`, for `hillsim sim`, `hillsim demo` and `hillsim test` alike.
 //!
-//! Owns the files of a run's output folder and the order they are written in: the trace as it
-//! goes (buffered, so a run stopped early keeps its rows), the summary and the plot at the end.
-//! It must not run anything: offline, virtual-time and real-time runs all feed it.
+//! Owns the files of a run's output folder, their names and the order they are written in:
+//! the trace as it goes (buffered, so a run stopped early keeps its rows), the summary and the
+//! plot at the end; the plot's series are the trace's rows. It must not run anything nor
+//! decide which steps become rows: offline, virtual-time and real-time runs all hand it their
+//! rows.
 
-use std::io;
+use std::fs::File;
+use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
 
-use crate::plant::{EnergyLedger, Event, Outputs};
-use crate::sim::analysis::{Analysis, Summary};
 use crate::sim::Sample;
 
-use super::plot::{write_fig4_png, Fig4Series, PlotMarks};
+use super::plot::{write_fig4_png, Fig4Series, PlotError, PlotMarks};
+use super::summary::{write_json, SummaryDoc};
 use super::trace::TraceWriter;
+
+/// Why a run's output folder could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The folder could not be created.
+    #[error("cannot create output folder {}: {source}", dir.display())]
+    Folder { dir: PathBuf, source: io::Error },
+    /// A file could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    Write { path: PathBuf, source: io::Error },
+    /// The plot could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+}
+
+impl RecordError {
+    /// What went wrong, without the file it happened to.
+    pub fn reason(&self) -> &dyn std::fmt::Display {
+        match self {
+            RecordError::Folder { source, .. } | RecordError::Write { source, .. } => source,
+            RecordError::Plot(e) => e,
+        }
+    }
+}
 
 /// Records a run into an output folder.
 pub struct Recorder {
     dir: PathBuf,
-    trace: Option<TraceWriter<io::BufWriter<std::fs::File>>>,
+    trace: TraceWriter<BufWriter<File>>,
     series: Fig4Series,
-    analysis: Analysis,
-    every: u64,
-    seen: u64,
     error: Option<io::Error>,
 }
 
 impl Recorder {
-    /// Creates `dir` and its `trace.csv`; a row every `every` steps, the analysis every step.
-    pub fn create(
-        dir: &Path,
-        e: f64,
-        m_k_roll: f64,
-        initial: &Outputs,
-        every: u64,
-    ) -> io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
-        let trace = TraceWriter::create(&dir.join("trace.csv"))?;
-        let mut r = Recorder {
+    /// Creates `dir` and its `trace.csv` (the header).
+    pub fn create(dir: &Path) -> Result<Self, RecordError> {
+        std::fs::create_dir_all(dir).map_err(|source| RecordError::Folder {
             dir: dir.to_path_buf(),
-            trace: Some(trace),
+            source,
+        })?;
+        let path = dir.join("trace.csv");
+        let trace =
+            TraceWriter::create(&path).map_err(|source| RecordError::Write { path, source })?;
+        Ok(Recorder {
+            dir: dir.to_path_buf(),
+            trace,
             series: Fig4Series::default(),
-            analysis: Analysis::new(e, m_k_roll, initial),
-            every: every.max(1),
-            seen: 0,
             error: None,
-        };
-        r.row(&Sample {
-            out: *initial,
-            pressure_bar: 0.0,
-        });
-        Ok(r)
+        })
     }
 
     /// The output folder.
@@ -58,46 +72,58 @@ impl Recorder {
         &self.dir
     }
 
-    fn row(&mut self, s: &Sample) {
+    /// Where the trace goes.
+    pub fn trace_path(&self) -> PathBuf {
+        self.dir.join("trace.csv")
+    }
+
+    /// Where the summary goes.
+    pub fn summary_path(&self) -> PathBuf {
+        self.dir.join("summary.json")
+    }
+
+    /// Where the plot goes.
+    pub fn plot_path(&self) -> PathBuf {
+        self.dir.join("plot.png")
+    }
+
+    /// Takes one row: a line of the trace and a point of the plot.
+    pub fn row(&mut self, s: &Sample) {
         let o = &s.out;
         self.series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
-        if let (Some(t), None) = (&mut self.trace, &self.error) {
-            self.error = t.row(s).err();
+        if self.error.is_none() {
+            self.error = self.trace.row(s).err();
         }
     }
 
-    /// Takes one step's sample and events.
-    pub fn observe(&mut self, s: &Sample, events: &[Event]) {
-        self.analysis.observe(&s.out, events);
-        self.seen += 1;
-        if self.seen.is_multiple_of(self.every) {
-            self.row(s);
-        }
-    }
-
-    /// Writes the trace's last buffer, `summary.json` (with `doc` around the summary) and
-    /// `plot.png` titled `title`; returns the summary.
+    /// Writes the trace's last buffer, `summary.json` (when given) and `plot.png` titled
+    /// `title` with `marks` drawn in.
     pub fn finish(
-        mut self,
-        ledger: EnergyLedger,
+        self,
         title: &str,
-        write_summary: impl FnOnce(&Path, &Summary) -> io::Result<()>,
-    ) -> io::Result<Summary> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
+        marks: &PlotMarks,
+        summary: Option<&SummaryDoc>,
+    ) -> Result<(), RecordError> {
+        let path = self.trace_path();
+        let written = match self.error {
+            Some(e) => Err(e),
+            None => self.trace.finish().map(drop),
+        };
+        written.map_err(|source| RecordError::Write { path, source })?;
+        if let Some(doc) = summary {
+            let path = self.dir.join("summary.json");
+            write_json(&path, doc).map_err(|source| RecordError::Write { path, source })?;
         }
-        if let Some(t) = self.trace.take() {
-            t.finish()?;
-        }
-        let summary = self.analysis.finish(ledger);
-        write_summary(&self.dir.join("summary.json"), &summary)?;
-        write_fig4_png(
-            &self.dir.join("plot.png"),
-            title,
-            &self.series,
-            &PlotMarks::default(),
-        )
-        .map_err(io::Error::other)?;
-        Ok(summary)
+        write_fig4_png(&self.dir.join("plot.png"), title, &self.series, marks)?;
+        Ok(())
+    }
+}
+
+/// The plot's title for a run named `name`: `name: description`, or the name alone.
+pub fn plot_title(name: &str, description: &str) -> String {
+    if description.is_empty() {
+        name.to_string()
+    } else {
+        format!("{name}: {description}")
     }
 }

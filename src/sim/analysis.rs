@@ -1,15 +1,15 @@
-//! The analysis of a run: events with times and the hill-start figures (issue: summary.json).
+//! The analysis of a run into `summary.json`'s content: events with times and the
+//! hill-start figures.
 //!
-//! Owns the definitions of the figures a hill-start bench reports: break-away and its torque,
-//! `x = e` reached, every mode change, stick and break-away, the largest roll-back distance and
-//! the time to move off. It is fed every step's outputs and events and must not drive the plant.
+//! Owns the summary's figures that only it reports: break-away and its torque, `x = e`
+//! reached, every mode change, stick and break-away, the largest backward travel, the flags;
+//! roll-back and move-off are `super::figures`' trackers, the ones the verdicts use. It is fed
+//! every step's outputs and events and must not drive the plant.
 
 use serde::Serialize;
 
+use super::figures::{MoveOff, Rollback};
 use crate::plant::{EnergyLedger, Event, EventKind, Flags, Outputs, Phase, RearMode};
-
-/// A body has moved off once it is this far uphill of its braked rest position [m].
-pub const MOVE_OFF_DISTANCE: f64 = 0.1;
 /// Most events kept in a summary; later ones are counted only.
 const MAX_EVENTS: usize = 10_000;
 
@@ -72,7 +72,7 @@ pub struct Summary {
     pub break_away: Option<BreakAway>,
     /// First time `x >= e` [s].
     pub x_reached_e_s: Option<f64>,
-    /// First time the body was [`MOVE_OFF_DISTANCE`] uphill of its rest position [s].
+    /// First time the body was `super::figures::MOVE_OFF_DISTANCE` uphill of its rest position [s].
     pub time_to_move_off_s: Option<f64>,
     /// Largest distance behind the braked rest position, `max(0, -min x)` [m].
     pub largest_rollback_m: f64,
@@ -99,8 +99,8 @@ pub struct Analysis {
     m_k_roll: f64,
     break_away: Option<BreakAway>,
     x_reached_e: Option<f64>,
-    move_off: Option<f64>,
-    min_x: f64,
+    move_off: MoveOff,
+    rollback: Rollback,
     high_point: f64,
     backward: f64,
     phases: Vec<PhaseEntry>,
@@ -123,8 +123,8 @@ impl Analysis {
             m_k_roll,
             break_away: None,
             x_reached_e: None,
-            move_off: None,
-            min_x: initial.x,
+            move_off: MoveOff::default(),
+            rollback: Rollback::default(),
             high_point: initial.x,
             backward: 0.0,
             phases: Vec::new(),
@@ -172,10 +172,8 @@ impl Analysis {
         if self.x_reached_e.is_none() && o.x >= self.e {
             self.x_reached_e = Some(o.t);
         }
-        if self.move_off.is_none() && o.x >= MOVE_OFF_DISTANCE {
-            self.move_off = Some(o.t);
-        }
-        self.min_x = self.min_x.min(o.x);
+        self.move_off.observe(o.t, o.x);
+        self.rollback.observe(o.t, o.x);
         self.high_point = self.high_point.max(o.x);
         self.backward = self.backward.max(self.high_point - o.x);
         if self.phase != Some(o.phase) {
@@ -214,8 +212,8 @@ impl Analysis {
             m_k_roll_nm: self.m_k_roll,
             break_away: self.break_away,
             x_reached_e_s: self.x_reached_e,
-            time_to_move_off_s: self.move_off,
-            largest_rollback_m: (-self.min_x).max(0.0),
+            time_to_move_off_s: self.move_off.time(),
+            largest_rollback_m: self.rollback.largest().0,
             largest_backward_travel_m: self.backward,
             phases: self.phases,
             events: self.events,

@@ -1,22 +1,27 @@
 //! The offline closed loop: plant, stimulus tables and brake law, stepped as fast as it goes.
 //!
 //! Owns the order of one offline step (read the stimulus at the step's start, ask the brake law,
-//! step the plant, analyse) and the sampling of output rows. It must not write files: each row
-//! goes to the caller's closure, and the result carries the summary.
+//! step the plant, analyse), the sampling of output rows, and the refusal of a scenario that
+//! needs a bus. It must not write files: each row goes to the caller's closure, and the result
+//! carries the summary.
 
-use crate::config::{BrakeInput, Drive as DriveSpec, Scenario, TorqueKind};
+use crate::config::{BrakeInput, DriveInput, EcuSpec, Scenario, TorqueKind};
 use crate::control::brake_law::BrakeLaw;
 use crate::plant::{Drive, Inputs, Outputs, ParamError, Plant};
 
 use super::analysis::{Analysis, Summary};
+use super::sample::Sample;
 
-/// One output row: the plant's outputs and the inputs that produced them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Sample {
-    /// Outputs after the step.
-    pub out: Outputs,
-    /// Brake pressure commanded over the step [bar].
-    pub pressure_bar: f64,
+/// Why an offline run cannot play a scenario.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The scenario needs a bus (`Scenario::needs_bus` says why).
+    #[error("needs a bus to run: {}", .0.join("; "))]
+    NeedsBus(Vec<String>),
+    /// The vehicle was refused by the plant (cannot happen for a loaded scenario, which is
+    /// validated; kept so that a hand-built scenario gets an error, not a panic).
+    #[error(transparent)]
+    Vehicle(#[from] ParamError),
 }
 
 /// What a finished run reports.
@@ -30,27 +35,29 @@ pub struct RunResult {
     pub stalled: bool,
 }
 
-/// Runs `scenario` to its end (or to an engine stall), handing every output row to `row`.
+/// Runs `scenario` to its end (or to an engine stall), handing every output row to `row`;
+/// refuses, before running, a scenario with faults or an ECU outside hillsim.
 pub fn run_scenario(
     scenario: &Scenario,
     mut row: impl FnMut(&Sample),
-) -> Result<RunResult, ParamError> {
+) -> Result<RunResult, SimError> {
+    let needs = scenario.needs_bus();
+    if !needs.is_empty() {
+        return Err(SimError::NeedsBus(needs));
+    }
     let mut plant = Plant::new(scenario.vehicle.clone())?;
     let mut law = match &scenario.brake {
-        BrakeInput::Law { law, hold_factor } => {
+        BrakeInput::Ecu(EcuSpec::Builtin { law, hold_factor }) => {
             Some(BrakeLaw::new(*law, &scenario.vehicle, *hold_factor))
         }
-        BrakeInput::Pressure(_) => None,
+        BrakeInput::Ecu(_) | BrakeInput::Pressure(_) => None,
     };
     let dt = scenario.dt_s;
     let every = scenario.output_every_steps().max(1);
     let steps = scenario.step_count();
     let mut analysis = Analysis::new(plant.e(), plant.m_k_roll(), plant.outputs());
     let initial_pressure = brake_pressure(scenario, &mut law.clone(), 0.0, plant.outputs(), 0.0);
-    row(&Sample {
-        out: *plant.outputs(),
-        pressure_bar: initial_pressure,
-    });
+    row(&Sample::offline(*plant.outputs(), initial_pressure));
     let mut taken = 0;
     let mut stalled = false;
     // Steps until the next sampled row (a countdown rather than a division every step).
@@ -58,15 +65,15 @@ pub fn run_scenario(
     for i in 0..steps {
         let t = i as f64 * dt;
         let drive = match &scenario.drive {
-            DriveSpec::Torque {
+            DriveInput::Torque {
                 kind: TorqueKind::Wheel,
                 table,
             } => Drive::Wheel(table.eval(t)),
-            DriveSpec::Torque {
+            DriveInput::Torque {
                 kind: TorqueKind::Transmission,
                 table,
             } => Drive::Transmission(table.eval(t)),
-            DriveSpec::Fuel { supply } => Drive::Fuel(*supply),
+            DriveInput::Fuel { supply } => Drive::Fuel(*supply),
         };
         let seen_torque = match drive {
             Drive::Wheel(m) => m,
@@ -93,10 +100,7 @@ pub fn run_scenario(
             until_row = every;
         }
         if sampled || last || stalled {
-            row(&Sample {
-                out: *plant.outputs(),
-                pressure_bar: pressure,
-            });
+            row(&Sample::offline(*plant.outputs(), pressure));
         }
         if stalled {
             break;
@@ -119,6 +123,6 @@ fn brake_pressure(
     match (&scenario.brake, law) {
         (_, Some(law)) => law.pressure(out.x, m_k),
         (BrakeInput::Pressure(table), None) => table.eval(t),
-        (BrakeInput::Law { .. }, None) => unreachable!("a law scenario always has its law"),
+        (BrakeInput::Ecu(_), None) => unreachable!("a scenario run offline has a built-in law"),
     }
 }

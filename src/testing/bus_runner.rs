@@ -14,13 +14,13 @@ use std::time::Duration;
 use tokio::sync::watch;
 
 use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
+use crate::config::{EcuSpec, Scenario, DEFAULT_STARTUP_S};
 use crate::ecu::task::run_ecu;
 use crate::plant::Plant;
 use crate::sim::Sample;
 use crate::testing::record::TestRecord;
-use crate::testing::scenario::{Ecu as EcuSpec, TestScenario};
 
-use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
 use crate::node::faults::FaultInjector;
@@ -50,7 +50,7 @@ fn stop_child(mut child: Child) {
 
 /// Runs `ts` on `iface` in real time; every published snapshot also goes to `row`.
 pub fn record_bus(
-    ts: &TestScenario,
+    ts: &Scenario,
     iface: &str,
     mut row: impl FnMut(&Sample),
 ) -> Result<TestRecord, String> {
@@ -58,7 +58,7 @@ pub fn record_bus(
     let bench = Bench::builtin(ts.vehicle.clone());
     let engine = engine_of(ts, &bench)?;
     let builtin = builtin_brake_of(ts, &bench)?;
-    let child = match ts.ecu.command_for(iface) {
+    let child = match ts.ecu().and_then(|e| e.command_for(iface)) {
         Some(argv) if !argv.is_empty() => {
             let child = Command::new(&argv[0])
                 .args(&argv[1..])
@@ -80,10 +80,10 @@ pub fn record_bus(
         .binding
         .handle(crate::ports::Port::BrakePressure)
         .map(|h| bench.db.messages[h.message].id);
-    let startup_s = match &ts.ecu {
-        EcuSpec::Command { startup_s, .. } => Some(*startup_s),
-        EcuSpec::Bus => Some(crate::testing::scenario::DEFAULT_STARTUP_S),
-        EcuSpec::Builtin { .. } => None,
+    let startup_s = match ts.ecu() {
+        Some(EcuSpec::Command { startup_s, .. }) => Some(*startup_s),
+        Some(EcuSpec::Bus) => Some(DEFAULT_STARTUP_S),
+        Some(EcuSpec::Builtin { .. }) | None => None,
     };
     let result = runtime.block_on(async {
         // An ECU outside hillsim may take a while to start (an interpreter importing its
@@ -170,12 +170,9 @@ pub fn record_bus(
     let (_outcome, arrivals, firings) = result?;
     let mut samples = Vec::new();
     for s in snap_rx.try_iter() {
-        let o = &s.outputs;
-        samples.push(sample_of(&s));
-        row(&Sample {
-            out: *o,
-            pressure_bar: s.brake_pressure_bar,
-        });
+        let sample = snapshot_sample(&s);
+        samples.push(sample);
+        row(&sample);
     }
     let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {

@@ -1,16 +1,15 @@
 //! Verdicts: each assertion of a scenario compared with its figure from a [`TestRecord`].
 //!
 //! Owns [`Verdict`], [`ScenarioResult`] and the wording of each verdict's message (the
-//! measured value beside its limit). It must not compute figures (`super::measure` does) nor
-//! write files (the report modules do).
+//! measured value beside its limit). It must not compute figures (`crate::sim::figures` does,
+//! for the summary alike) nor write files (`crate::report` does).
 
 use serde::Serialize;
 
-use super::assertion::{Assertion, Check, InputSel};
-use super::measure;
-use super::record::{FaultFiring, MessageTiming, TestRecord};
-use super::scenario::TestScenario;
-use crate::sim::analysis::MOVE_OFF_DISTANCE;
+use super::record::{MessageTiming, TestRecord};
+use crate::config::{Assertion, Check, InputSel, Scenario};
+use crate::sim::figures;
+use crate::sim::{FaultFiring, MOVE_OFF_DISTANCE};
 
 /// The outcome of one assertion.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -71,7 +70,7 @@ pub struct ScenarioResult {
 }
 
 /// Judges every assertion of `scenario` on `record`.
-pub fn evaluate(scenario: &TestScenario, record: &TestRecord, wall_time_s: f64) -> ScenarioResult {
+pub fn evaluate(scenario: &Scenario, record: &TestRecord, wall_time_s: f64) -> ScenarioResult {
     let verdicts: Vec<Verdict> = scenario
         .assertions
         .iter()
@@ -133,10 +132,10 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             "the record holds no sample: nothing to judge".to_string(),
         );
     }
-    let end = s[s.len() - 1].t;
+    let end = s[s.len() - 1].out.t;
     match &a.check {
         Check::MaxRollback { limit_m } => {
-            let (m, at) = measure::largest_rollback(s);
+            let (m, at) = figures::largest_rollback(s);
             let passed = m <= *limit_m;
             let op = if passed { "<=" } else { ">" };
             let mut msg = format!("measured {m:.3} m {op} limit {limit_m:.3} m");
@@ -146,13 +145,13 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             verdict(a, Some(*limit_m), Some(m), "m", passed, msg)
         }
         Check::MinRollback { limit_m } => {
-            let (m, _) = measure::largest_rollback(s);
+            let (m, _) = figures::largest_rollback(s);
             let passed = m >= *limit_m;
             let op = if passed { ">=" } else { "<" };
             let msg = format!("measured {m:.3} m {op} limit {limit_m:.3} m");
             verdict(a, Some(*limit_m), Some(m), "m", passed, msg)
         }
-        Check::MaxTimeToMoveOff { limit_s } => match measure::time_to_move_off(s) {
+        Check::MaxTimeToMoveOff { limit_s } => match figures::time_to_move_off(s) {
             Some(t) => {
                 let passed = t <= *limit_s;
                 let op = if passed { "<=" } else { ">" };
@@ -175,7 +174,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             phase,
             while_rear_mode,
         } => {
-            let (time, first) = measure::time_in_phase(s, *phase, *while_rear_mode);
+            let (time, first) = figures::time_in_phase(s, *phase, *while_rear_mode);
             let cond = match while_rear_mode {
                 Some(m) => format!("{phase} while {m}"),
                 None => phase.to_string(),
@@ -195,7 +194,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
         Check::MaxPeakJerk {
             limit_mps3,
             window_s,
-        } => match measure::peak_jerk(s, *window_s) {
+        } => match figures::peak_jerk(s, *window_s) {
             Some((j, t)) => {
                 let passed = j <= *limit_mps3;
                 let op = if passed { "<=" } else { ">" };
@@ -213,12 +212,12 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                 false,
                 format!(
                     "the record ({:.3} s) is shorter than two filter windows of {window_s} s",
-                    end - s[0].t
+                    end - s[0].out.t
                 ),
             ),
         },
         Check::BrakeReleasedWithin { limit_s } => {
-            let b = measure::brake_release(r);
+            let b = figures::brake_release(s, r.m_k_roll, r.p0_bar);
             let roll = r.m_k_roll;
             let p0 = r.p0_bar;
             match (b.torque_sufficient_s, b.released_s) {
@@ -259,7 +258,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             }
         }
         Check::NoInputTimeout { input } => {
-            let (time, first) = measure::timeout_time(s, *input);
+            let (time, first) = figures::timeout_time(s, *input);
             let what = input_words(*input);
             let (passed, msg) = match first {
                 None => (
@@ -276,7 +275,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             verdict(a, Some(0.0), Some(time), "s", passed, msg)
         }
         Check::ExpectInputTimeout { input, by_s } => {
-            let (_, first) = measure::timeout_time(s, *input);
+            let (_, first) = figures::timeout_time(s, *input);
             let what = input_words(*input);
             match (first, by_s) {
                 (None, _) => verdict(

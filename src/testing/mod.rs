@@ -1,32 +1,20 @@
-//! Scripted HIL test scenarios: their file format, the record a run produces, the verdicts on
-//! it and the reports (issue 5, items 2 and 4's report side).
+//! Scenario runs judged: the runners, the record a run produces, and the verdicts on it.
 //!
-//! Owns `scenarios/hsa/*.toml`'s format (`scenario`, `fault`, `assertion`), the record every
-//! runner hands over (`record`), the measurements and verdicts (`measure`, `evaluate`), the
-//! reports (`console`, `junit`, `json`, `plot`) and the offline path (`offline`), which runs a
-//! scenario with a built-in brake law through `crate::sim` without a bus. It must not drive a
-//! bus, apply faults or keep time: the bus and virtual-time runners do, and fill in a
-//! [`TestRecord`].
+//! Owns the [`TestRunner`]s (offline in `offline`, virtual time in `virtual_runner`, a real
+//! interface in `bus_runner`, with what the bus runners share in `record_of`), the
+//! [`TestRecord`] every runner hands over (`record`), and the verdicts (`evaluate`). The
+//! scenario format is `crate::config`'s, the figures `crate::sim::figures`, and the reports
+//! and the batch of `hillsim test` `crate::report`'s. It must not write files or print.
 
-pub mod assertion;
-pub mod batch;
 pub mod bus_runner;
-pub mod console;
 pub mod evaluate;
-pub mod fault;
-pub mod json;
-pub mod junit;
-pub mod measure;
 pub mod offline;
-pub mod plot;
 pub mod record;
 pub mod record_of;
-pub mod scenario;
+pub mod runner;
 pub mod virtual_runner;
 
-pub use assertion::{Assertion, Check, InputSel};
 pub use evaluate::{evaluate, judge, ScenarioResult, Verdict};
-pub use fault::{CorruptMode, Fault, FaultKind, Rate, Window};
-pub use offline::{record_offline, run_offline};
-pub use record::{Direction, FaultFiring, MessageTiming, PeriodStats, RecordSample, TestRecord};
-pub use scenario::{load_test_scenario, parse_test_scenario, Ecu, TestScenario};
+pub use offline::{record_offline, OfflineRunner};
+pub use record::{MessageTiming, PeriodStats, TestRecord};
+pub use runner::TestRunner;

@@ -1,70 +1,15 @@
 //! The record of one executed test scenario: what the verdicts are computed from.
 //!
-//! Owns [`TestRecord`] and its parts, the one data contract between whoever executes a test
-//! scenario (the offline path in `super::offline`, later the bus and virtual-time runners) and
-//! the verdict layer. It must not run anything nor judge anything: runners fill it in,
-//! `super::evaluate` reads it.
+//! Owns [`TestRecord`] and the bus timing in it ([`MessageTiming`], [`PeriodStats`]), the one
+//! data contract between whoever executes a test scenario (the offline path in
+//! `super::offline`, the virtual-time and bus runners) and the verdict layer. Its samples are
+//! `crate::sim::Sample`s and its fault account `crate::sim::FaultFiring`s. It must not run
+//! anything nor judge anything: runners fill it in, `super::evaluate` reads it.
 
 use serde::Serialize;
 
-use super::fault::Fault;
-use crate::plant::{Outputs, Phase, RearMode};
-
-/// One sample of the plant as the runner saw it (every plant step, or every output interval).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RecordSample {
-    /// Plant time [s].
-    pub t: f64,
-    /// Body displacement `x` [m], uphill positive, 0 at the braked rest position.
-    pub x: f64,
-    /// Velocity [m/s].
-    pub v: f64,
-    /// Acceleration [m/s^2].
-    pub accel: f64,
-    /// Wheel torque `M_k` [N m] applied by the plant.
-    pub m_k: f64,
-    /// Resisting moment at the drive wheels `M_fw` [N m] (for the plot).
-    pub m_fw: f64,
-    /// Brake pressure the plant applied over the step [bar]: the law's command offline, the
-    /// received (possibly faulted) value on the bus.
-    pub brake_pressure_bar: f64,
-    /// Phase (SPEC section 6).
-    pub phase: Phase,
-    /// Rear axle mode.
-    pub rear_mode: RearMode,
-    /// Body stuck (Karnopp, D4).
-    pub stuck: bool,
-    /// The plant's engine-torque input timed out (bus runners only; always false offline).
-    pub torque_timeout: bool,
-    /// The plant's brake-pressure input timed out (bus runners only; always false offline).
-    pub brake_timeout: bool,
-}
-
-impl RecordSample {
-    /// The sample of the plant's `outputs`, with the brake pressure it applied and the
-    /// input-timeout flags.
-    pub fn from_outputs(
-        o: &Outputs,
-        brake_pressure_bar: f64,
-        torque_timeout: bool,
-        brake_timeout: bool,
-    ) -> RecordSample {
-        RecordSample {
-            t: o.t,
-            x: o.x,
-            v: o.v,
-            accel: o.accel,
-            m_k: o.m_k,
-            m_fw: o.m_fw,
-            brake_pressure_bar,
-            phase: o.phase,
-            rear_mode: o.rear_mode,
-            stuck: o.stuck,
-            torque_timeout,
-            brake_timeout,
-        }
-    }
-}
+use crate::config::MessageDirection;
+use crate::sim::{FaultFiring, Sample};
 
 /// Statistics of the measured periods of one message [s].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -102,26 +47,6 @@ impl PeriodStats {
     }
 }
 
-/// Which way a message goes, seen from the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Direction {
-    /// Received by the plant (EngineTorque, BrakePressure, PlantCommand).
-    Rx,
-    /// Sent by the plant (WheelSpeeds, BodyMotion, PlantState, PlantClock).
-    Tx,
-}
-
-impl Direction {
-    /// `"rx"` or `"tx"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Direction::Rx => "rx",
-            Direction::Tx => "tx",
-        }
-    }
-}
-
 /// The measured timing of one message on the bus.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MessageTiming {
@@ -130,7 +55,7 @@ pub struct MessageTiming {
     /// CAN identifier.
     pub id: u32,
     /// Received or sent by the plant.
-    pub direction: Direction,
+    pub direction: MessageDirection,
     /// The DBC's `GenMsgCycleTime` [s]; `None` for an event message (cycle time 0 or unset).
     pub nominal_period_s: Option<f64>,
     /// Frames seen.
@@ -146,7 +71,7 @@ impl MessageTiming {
     pub fn from_arrivals(
         name: impl Into<String>,
         id: u32,
-        direction: Direction,
+        direction: MessageDirection,
         nominal_period_s: Option<f64>,
         arrivals_s: &[f64],
     ) -> MessageTiming {
@@ -162,49 +87,13 @@ impl MessageTiming {
     }
 }
 
-/// What one declared fault did during the run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FaultFiring {
-    /// Index of the `[[fault]]` entry in the scenario file, from 0.
-    pub fault_index: usize,
-    /// The fault in words (`Fault::describe`).
-    pub description: String,
-    /// Times it acted on a frame (or, for a window, frames it suppressed).
-    pub count: u64,
-    /// First time it acted [s]; `None` when it never did.
-    pub first_s: Option<f64>,
-    /// Last time it acted [s].
-    pub last_s: Option<f64>,
-}
-
-impl FaultFiring {
-    /// The entry for `fault`, not fired yet (a runner makes one per fault and calls
-    /// [`FaultFiring::fired`] each time the fault acts).
-    pub fn new(fault: &Fault) -> FaultFiring {
-        FaultFiring {
-            fault_index: fault.index,
-            description: fault.describe(),
-            count: 0,
-            first_s: None,
-            last_s: None,
-        }
-    }
-
-    /// Notes that the fault acted at time `t_s` [s].
-    pub fn fired(&mut self, t_s: f64) {
-        self.count += 1;
-        self.first_s.get_or_insert(t_s);
-        self.last_s = Some(t_s);
-    }
-}
-
 /// Everything a runner hands to the verdict layer.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TestRecord {
     /// Which runner produced it (`"offline"`, `"virtual"`, `"bus"`), for the reports.
     pub runner: String,
-    /// Samples in time order.
-    pub samples: Vec<RecordSample>,
+    /// Samples in time order (every plant step, or every published snapshot).
+    pub samples: Vec<Sample>,
     /// Timing of the messages on the bus; empty offline.
     pub messages: Vec<MessageTiming>,
     /// One entry per declared fault (also those that never fired); empty offline.

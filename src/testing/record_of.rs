@@ -1,28 +1,28 @@
 //! The parts of a test record that every bus runner (virtual time, a real interface) builds
-//! the same way: a sample from a published snapshot, and message timings from the arrival
-//! times seen on the bus.
+//! the same way: the run's sample of a published snapshot, and message timings from the
+//! arrival times seen on the bus.
 //!
 //! Owns those conversions, and the ECUs a test scenario's stimulus and built-in law become.
 //! It must not run anything.
 
 use std::collections::BTreeMap;
 
-use crate::config::Drive;
+use crate::config::{DriveInput, EcuSpec, MessageDirection, Scenario};
 use crate::ecu::{BrakeEcu, EngineEcu};
-use crate::testing::record::{Direction, MessageTiming, RecordSample};
-use crate::testing::scenario::{Ecu as EcuSpec, TestScenario};
+use crate::sim::Sample;
+use crate::testing::record::MessageTiming;
 
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
 
-/// The record's sample of a published snapshot.
-pub fn sample_of(s: &OutputSnapshot) -> RecordSample {
-    RecordSample::from_outputs(
-        &s.outputs,
-        s.brake_pressure_bar,
-        s.timeouts.torque,
-        s.timeouts.brake,
-    )
+/// The run's sample of a published snapshot.
+pub fn snapshot_sample(s: &OutputSnapshot) -> Sample {
+    Sample {
+        out: s.outputs,
+        pressure_bar: s.brake_pressure_bar,
+        torque_timeout: s.timeouts.torque,
+        brake_timeout: s.timeouts.brake,
+    }
 }
 
 /// Arrival times [s] per standard identifier, as a bus monitor collects them.
@@ -42,9 +42,9 @@ pub fn message_timings(bench: &Bench, arrivals: &Arrivals) -> Vec<MessageTiming>
         .filter(|m| !m.id.extended)
         .map(|m| {
             let direction = if sent.contains(&m.id.id) {
-                Direction::Tx
+                MessageDirection::Tx
             } else {
-                Direction::Rx
+                MessageDirection::Rx
             };
             let at = arrivals.get(&m.id.id).map_or(&[][..], |v| v.as_slice());
             MessageTiming::from_arrivals(
@@ -59,14 +59,14 @@ pub fn message_timings(bench: &Bench, arrivals: &Arrivals) -> Vec<MessageTiming>
 }
 
 /// The scripted engine of `ts` (its torque table); a `[fuel]` stimulus has no CAN side.
-pub fn engine_of(ts: &TestScenario, bench: &Bench) -> Result<EngineEcu, String> {
+pub fn engine_of(ts: &Scenario, bench: &Bench) -> Result<EngineEcu, String> {
     let place = ts.path.display();
     match &ts.drive {
-        Drive::Torque { kind, table } => {
+        DriveInput::Torque { kind, table } => {
             EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
                 .map_err(|e| format!("{place}: {e}"))
         }
-        Drive::Fuel { .. } => Err(format!(
+        DriveInput::Fuel { .. } => Err(format!(
             "{place}: [fuel] drives the plant's offline engine model, which has no CAN side; \
              a bus run needs a [torque] table (the engine ECU sends it)"
         )),
@@ -74,9 +74,9 @@ pub fn engine_of(ts: &TestScenario, bench: &Bench) -> Result<EngineEcu, String> 
 }
 
 /// The built-in brake ECU of `ts`, if its ECU under test is built in.
-pub fn builtin_brake_of(ts: &TestScenario, bench: &Bench) -> Result<Option<BrakeEcu>, String> {
-    match &ts.ecu {
-        EcuSpec::Builtin { law, hold_factor } => {
+pub fn builtin_brake_of(ts: &Scenario, bench: &Bench) -> Result<Option<BrakeEcu>, String> {
+    match ts.ecu() {
+        Some(EcuSpec::Builtin { law, hold_factor }) => {
             BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
                 .map(Some)
                 .map_err(|e| format!("{}: {e}", ts.path.display()))

@@ -7,31 +7,27 @@
 //! samples every tick, arrival times of every message on the bus, the faults that fired. It
 //! must not judge: `crate::testing::evaluate` does.
 
+use crate::config::Scenario;
 use crate::ecu::Ecu;
 use crate::plant::Plant;
 use crate::sim::Sample;
 use crate::testing::record::TestRecord;
-use crate::testing::scenario::TestScenario;
 
-use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
+use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
 use crate::node::bench::Bench;
 use crate::node::faults::FaultInjector;
 use crate::node::ids;
 use crate::node::lockstep::{run_lockstep, LockstepConfig};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
-pub fn record_virtual(
-    ts: &TestScenario,
-    mut row: impl FnMut(&Sample),
-) -> Result<TestRecord, String> {
+pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<TestRecord, String> {
     let where_ = ts.path.display();
     let bench = Bench::builtin(ts.vehicle.clone());
     let engine = engine_of(ts, &bench)?;
     let Some(brake) = builtin_brake_of(ts, &bench)? else {
         return Err(format!(
-            "{where_}: [ecu] kind = \"{}\" is an ECU outside hillsim; in virtual time only \
-             built-in ECUs run: use -i IFACE",
-            ts.ecu.kind_name()
+            "{where_}: in virtual time only built-in ECUs run ([ecu] kind = \"builtin\" or \
+             [brake] law)"
         ));
     };
     let mut injector =
@@ -45,12 +41,9 @@ pub fn record_virtual(
     let mut samples = Vec::with_capacity((ts.duration_s / ts.dt_s) as usize + 1);
     let mut arrivals = Arrivals::new();
     run_lockstep(&bench, &mut ecus, cfg, &mut injector, None, |v| {
-        let o = &v.snapshot.outputs;
-        samples.push(sample_of(v.snapshot));
-        row(&Sample {
-            out: *o,
-            pressure_bar: v.snapshot.brake_pressure_bar,
-        });
+        let sample = snapshot_sample(v.snapshot);
+        samples.push(sample);
+        row(&sample);
         for f in v.frames {
             arrivals
                 .entry(ids::to_codec(f.frame.id()).id)

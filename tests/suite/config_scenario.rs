@@ -5,7 +5,7 @@ use crate::config_support;
 
 use config_support::{assert_missing_file_refused, assert_refused_at, repo_file, write};
 use hillsim::config::{
-    load_scenario, BrakeInput, BrakeLaw, ConfigError, Drive, Scenario, TorqueKind,
+    load_scenario, BrakeInput, ConfigError, DriveInput, EcuSpec, LawKind, Scenario, TorqueKind,
 };
 use hillsim::plant::VehicleParams;
 
@@ -68,13 +68,13 @@ fn paper_fig4a_loads_as_stated() {
     assert_eq!(s.output_every_steps(), 10);
     assert_eq!(s.vehicle, VehicleParams::default());
     assert_eq!(s.vehicle_file, Some(repo_file("scenarios/truck-9500.toml")));
-    assert_eq!(s.drive, Drive::Fuel { supply: 0.15 });
+    assert_eq!(s.drive, DriveInput::Fuel { supply: 0.15 });
     assert_eq!(
         s.brake,
-        BrakeInput::Law {
-            law: BrakeLaw::Paper,
+        BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Paper,
             hold_factor: 1.2
-        }
+        })
     );
 }
 
@@ -84,13 +84,13 @@ fn paper_fig4b_loads_as_stated() {
     assert_eq!(s.name, "paper-fig4b");
     assert!((10.0..=15.0).contains(&s.duration_s));
     assert_eq!(s.vehicle, VehicleParams::default());
-    assert_eq!(s.drive, Drive::Fuel { supply: 0.40 });
+    assert_eq!(s.drive, DriveInput::Fuel { supply: 0.40 });
     assert_eq!(
         s.brake,
-        BrakeInput::Law {
-            law: BrakeLaw::Paper,
+        BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Paper,
             hold_factor: 1.2
-        }
+        })
     );
 }
 
@@ -101,7 +101,7 @@ fn the_wheel_torque_ramp_loads_as_stated() {
     assert_eq!(s.step_count(), 15_000);
     assert_eq!(s.vehicle, VehicleParams::default());
     assert_eq!(s.vehicle_file, None);
-    let Drive::Torque { kind, table } = &s.drive else {
+    let DriveInput::Torque { kind, table } = &s.drive else {
         panic!("expected a torque table")
     };
     assert_eq!(*kind, TorqueKind::Wheel);
@@ -111,10 +111,10 @@ fn the_wheel_torque_ramp_loads_as_stated() {
     assert_eq!(table.eval(14.0), 9000.0);
     assert_eq!(
         s.brake,
-        BrakeInput::Law {
-            law: BrakeLaw::Paper,
+        BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Paper,
             hold_factor: 1.2
-        }
+        })
     );
 }
 
@@ -173,12 +173,12 @@ fn dotted_and_inline_tables_work_too() {
     assert_eq!(s.vehicle.alpha_deg, 8.0);
     assert_eq!(
         s.brake,
-        BrakeInput::Law {
-            law: BrakeLaw::Safe,
+        BrakeInput::Ecu(EcuSpec::Builtin {
+            law: LawKind::Safe,
             hold_factor: 1.5
-        }
+        })
     );
-    let Drive::Torque { kind, table } = &s.drive else {
+    let DriveInput::Torque { kind, table } = &s.drive else {
         panic!("expected a torque table")
     };
     assert_eq!(*kind, TorqueKind::Transmission);
@@ -216,8 +216,13 @@ fn an_output_interval_of_whole_steps_is_accepted() {
 
 #[test]
 fn an_unknown_top_level_key_is_refused() {
-    let text = case(&[HEAD, "seed = 4\n", WHEEL, PAPER]);
-    refused_at(&text, "seed", &["`seed`", "not a known key", "duration_s"]);
+    // (`seed` was the example here until test scenarios shared the format: it is known now.)
+    let text = case(&[HEAD, "gradient = 4\n", WHEEL, PAPER]);
+    refused_at(
+        &text,
+        "gradient",
+        &["`gradient`", "not a known key", "duration_s"],
+    );
 }
 
 #[test]

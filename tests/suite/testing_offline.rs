@@ -4,8 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use hillsim::testing::offline::{folder_name, record_offline, run_offline};
-use hillsim::testing::{load_test_scenario, Direction, FaultFiring, MessageTiming};
+use hillsim::config::{load_test_scenario, MessageDirection};
+use hillsim::report::batch::{folder_name, run_offline};
+use hillsim::sim::FaultFiring;
+use hillsim::testing::offline::record_offline;
+use hillsim::testing::MessageTiming;
 
 const STEP: &str = r#"duration_s = 3.0
 vehicle = "truck.toml"
@@ -141,12 +144,19 @@ fn folder_names_stay_inside_the_output_folder() {
 #[test]
 fn runner_helpers_measure_periods_and_count_firings() {
     let arrivals: Vec<f64> = (0..101).map(|i| i as f64 * 0.01).collect();
-    let m = MessageTiming::from_arrivals("BodyMotion", 513, Direction::Tx, Some(0.01), &arrivals);
+    let m = MessageTiming::from_arrivals(
+        "BodyMotion",
+        513,
+        MessageDirection::Tx,
+        Some(0.01),
+        &arrivals,
+    );
     assert_eq!(m.frames, 101);
     let p = m.periods.unwrap();
     assert_eq!(p.count, 100);
     assert!((p.mean_s - 0.01).abs() < 1e-12 && (p.max_s - 0.01).abs() < 1e-9);
-    let event = MessageTiming::from_arrivals("PlantCommand", 272, Direction::Rx, Some(0.0), &[1.0]);
+    let event =
+        MessageTiming::from_arrivals("PlantCommand", 272, MessageDirection::Rx, Some(0.0), &[1.0]);
     assert_eq!((event.nominal_period_s, event.periods), (None, None));
 
     let text = format!(
@@ -154,7 +164,7 @@ fn runner_helpers_measure_periods_and_count_firings() {
          [[assert]]\nkind = \"min_rollback_m\"\nlimit = 0.1\n"
     );
     let dir = folder();
-    let s = hillsim::testing::parse_test_scenario(&text, &dir.path().join("f.toml")).unwrap();
+    let s = hillsim::config::parse_test_scenario(&text, &dir.path().join("f.toml")).unwrap();
     let mut f = FaultFiring::new(&s.faults[0]);
     assert_eq!((f.count, f.first_s), (0, None));
     f.fired(0.05);

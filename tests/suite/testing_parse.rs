@@ -3,12 +3,11 @@
 
 use std::path::Path;
 
-use hillsim::config::{BrakeLaw, ConfigError, Drive, Location, TorqueKind};
-use hillsim::plant::{Phase, RearMode};
-use hillsim::testing::{
-    parse_test_scenario, Check, CorruptMode, Direction, Ecu, FaultKind, InputSel, Rate,
-    TestScenario, Window,
+use hillsim::config::{
+    parse_test_scenario, Check, ConfigError, CorruptMode, DriveInput, EcuSpec, FaultKind, InputSel,
+    LawKind, Location, MessageDirection, Rate, Scenario, TorqueKind, Window,
 };
+use hillsim::plant::{Phase, RearMode};
 
 const HEAD: &str = r#"name = "t"
 duration_s = 5.0
@@ -27,7 +26,7 @@ kind = "max_rollback_m"
 limit = 0.05
 "#;
 
-fn parse(text: &str) -> Result<TestScenario, ConfigError> {
+fn parse(text: &str) -> Result<Scenario, ConfigError> {
     parse_test_scenario(text, Path::new("scen.toml"))
 }
 
@@ -145,16 +144,16 @@ tolerance_pct = 10
     assert_eq!(s.vehicle.alpha_deg, 12.0);
     assert!(matches!(
         s.drive,
-        Drive::Torque {
+        DriveInput::Torque {
             kind: TorqueKind::Transmission,
             ..
         }
     ));
     assert_eq!(
-        s.ecu.command_for("vcan0").unwrap(),
+        s.ecu().unwrap().command_for("vcan0").unwrap(),
         ["python3", "examples/ecu.py", "--iface", "vcan0"]
     );
-    assert!(matches!(s.ecu, Ecu::Command { startup_s, .. } if startup_s == 1.5));
+    assert!(matches!(s.ecu(), Some(EcuSpec::Command { startup_s, .. }) if *startup_s == 1.5));
 
     let f = &s.faults;
     assert_eq!(f.len(), 6);
@@ -167,7 +166,7 @@ tolerance_pct = 10
     );
     assert_eq!(
         (f[0].direction, f[0].window),
-        (Direction::Rx, Window::ALWAYS)
+        (MessageDirection::Rx, Window::ALWAYS)
     );
     assert_eq!(
         f[1].kind,
@@ -188,10 +187,10 @@ tolerance_pct = 10
     );
     assert_eq!(
         f[3].direction,
-        Direction::Tx,
+        MessageDirection::Tx,
         "plant messages default to tx"
     );
-    assert_eq!(f[4].direction, Direction::Rx);
+    assert_eq!(f[4].direction, MessageDirection::Rx);
     assert_eq!(
         f[4].window,
         Window {
@@ -202,7 +201,7 @@ tolerance_pct = 10
     assert!(f[4].window.contains(2.0) && !f[4].window.contains(3.0));
     assert_eq!(
         (f[5].kind.clone(), f[5].direction),
-        (FaultKind::TxOutage, Direction::Tx)
+        (FaultKind::TxOutage, MessageDirection::Tx)
     );
     assert_eq!(
         f[5].location.line,
@@ -258,11 +257,11 @@ fn a_builtin_scenario_needs_no_bus_and_defaults_apply() {
     assert_eq!(s.dt_s, 0.001);
     assert_eq!(s.seed, 0);
     assert_eq!(
-        s.ecu,
-        Ecu::Builtin {
-            law: BrakeLaw::Safe,
+        s.ecu(),
+        Some(&EcuSpec::Builtin {
+            law: LawKind::Safe,
             hold_factor: 1.2
-        }
+        })
     );
     assert!(s.bus_requirements().is_empty());
     let s = parse(&format!("{HEAD}[ecu]\nkind = \"bus\"\n{ASSERT}")).unwrap();

@@ -7,15 +7,15 @@ use crate::testing_support;
 use std::path::Path;
 use std::process::Command;
 
+use hillsim::config::{parse_test_scenario, MessageDirection};
+use hillsim::report::console::{scenario_text, tally};
+use hillsim::report::json::to_json;
+use hillsim::report::junit::{escape, to_junit};
+use hillsim::report::limits::limit_marks;
 use hillsim::report::plot::Axis;
-use hillsim::testing::console::{scenario_text, tally};
-use hillsim::testing::json::to_json;
-use hillsim::testing::junit::{escape, to_junit};
-use hillsim::testing::plot::limit_marks;
-use hillsim::testing::{
-    parse_test_scenario, Direction, FaultFiring, MessageTiming, PeriodStats, ScenarioResult,
-    Verdict,
-};
+use hillsim::report::recorder::Recorder;
+use hillsim::sim::FaultFiring;
+use hillsim::testing::{MessageTiming, PeriodStats, ScenarioResult, Verdict};
 use testing_support::record_every;
 
 const HOSTILE: &str = "a<b & c>d \"q\" 'a' \u{1}\u{7}bell\ttab\nline\r\n]]> é ✓";
@@ -64,7 +64,7 @@ fn results() -> Vec<ScenarioResult> {
             messages: vec![MessageTiming {
                 name: "BodyMotion".into(),
                 id: 513,
-                direction: Direction::Tx,
+                direction: MessageDirection::Tx,
                 nominal_period_s: Some(0.01),
                 frames: 3,
                 periods: PeriodStats::from_periods(&[0.01, 0.011]),
@@ -240,7 +240,7 @@ kind = "max_peak_jerk_mps3"
 limit = 5.0
 "#;
     let s = parse_test_scenario(text, Path::new("marks.toml")).unwrap();
-    let record = record_every(0.01, 10.0, |r| r.m_k = 900.0 * r.t);
+    let record = record_every(0.01, 10.0, |r| r.out.m_k = 900.0 * r.out.t);
     let m = limit_marks(&s, &record);
     let h: Vec<(f64, Axis)> = m.hlines.iter().map(|k| (k.value, k.axis)).collect();
     assert_eq!(h, [(-0.05, Axis::Displacement), (8100.0, Axis::Torque)]);
@@ -255,8 +255,12 @@ limit = 5.0
     assert!(m.vlines[2].label.contains("silence rx BrakePressure"));
 
     let dir = tempfile::tempdir().expect("temp dir");
+    let mut rec = Recorder::create(dir.path()).expect("output folder");
+    for row in &record.samples {
+        rec.row(row);
+    }
+    rec.finish(&s.name, &m, None).expect("plot written");
     let png = dir.path().join("plot.png");
-    hillsim::testing::plot::write_plot(&png, &s, &record).expect("plot written");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
 }

@@ -5,8 +5,10 @@
 
 use std::path::{Path, PathBuf};
 
-use hillsim::testing::offline::{offline_scenario, record_offline, run_offline, OfflineError};
-use hillsim::testing::{evaluate, load_test_scenario, ScenarioResult};
+use hillsim::config::load_test_scenario;
+use hillsim::report::batch::run_offline;
+use hillsim::testing::offline::{offline_scenario, record_offline, OfflineError};
+use hillsim::testing::{evaluate, ScenarioResult};
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -138,7 +140,7 @@ fn run_virtual(name: &str) -> ScenarioResult {
     let record = hillsim::testing::virtual_runner::record_virtual(&s, |_| {})
         .unwrap_or_else(|e| panic!("{e}"));
     let r = evaluate(&s, &record, 0.0);
-    eprint!("{}", hillsim::testing::console::scenario_text(&r));
+    eprint!("{}", hillsim::report::console::scenario_text(&r));
     r
 }
 

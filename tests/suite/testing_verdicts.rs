@@ -5,16 +5,14 @@ use crate::testing_support;
 
 use std::path::Path;
 
+use hillsim::config::{parse_test_scenario, MessageDirection, Scenario};
 use hillsim::plant::{Phase, RearMode};
-use hillsim::testing::measure::peak_jerk;
-use hillsim::testing::{
-    evaluate, parse_test_scenario, Direction, MessageTiming, PeriodStats, TestRecord, TestScenario,
-    Verdict,
-};
+use hillsim::sim::figures::peak_jerk;
+use hillsim::testing::{evaluate, MessageTiming, PeriodStats, TestRecord, Verdict};
 use testing_support::{record, M_K_ROLL, P0};
 
 /// A scenario holding the given `[[assert]]` bodies.
-fn scenario(asserts: &[&str]) -> TestScenario {
+fn scenario(asserts: &[&str]) -> Scenario {
     let mut text = String::from(
         "duration_s = 10.0\n[torque]\nkind = \"wheel\"\npoints = [[0.0, 0.0]]\n[ecu]\nkind = \"bus\"\n",
     );
@@ -50,8 +48,8 @@ fn fails(assert: &str, r: &TestRecord) -> Verdict {
 /// Rolls back to x = -0.2 m at t = 1 s, then recovers.
 fn rolling_back() -> TestRecord {
     record(2.0, |s| {
-        s.x = -0.2 * (1.0 - (s.t - 1.0).abs());
-        s.v = if s.t < 1.0 { -0.2 } else { 0.2 };
+        s.out.x = -0.2 * (1.0 - (s.out.t - 1.0).abs());
+        s.out.v = if s.out.t < 1.0 { -0.2 } else { 0.2 };
     })
 }
 
@@ -67,7 +65,7 @@ fn max_rollback_m() {
         "measured 0.200 m > limit 0.050 m (deepest at t = 1.000 s)"
     );
     // Uphill only: no roll-back at all.
-    let up = record(1.0, |s| s.x = s.t);
+    let up = record(1.0, |s| s.out.x = s.out.t);
     let v = passes("kind = \"max_rollback_m\"\nlimit = 0", &up);
     assert_eq!(v.measured, Some(0.0));
 }
@@ -83,11 +81,11 @@ fn min_rollback_m() {
 #[test]
 fn max_time_to_move_off_s() {
     // x = 0.1 m reached at t = 2 s.
-    let r = record(3.0, |s| s.x = 0.05 * s.t);
+    let r = record(3.0, |s| s.out.x = 0.05 * s.out.t);
     let v = passes("kind = \"max_time_to_move_off_s\"\nlimit = 2.5", &r);
     assert!((v.measured.unwrap() - 2.0).abs() < 1.5e-3, "{v:?}");
     fails("kind = \"max_time_to_move_off_s\"\nlimit = 1.5", &r);
-    let never = record(3.0, |s| s.x = 0.01);
+    let never = record(3.0, |s| s.out.x = 0.01);
     let v = fails("kind = \"max_time_to_move_off_s\"\nlimit = 10", &never);
     assert_eq!(v.measured, None);
     assert!(v.message.starts_with("never moved off"), "{}", v.message);
@@ -97,12 +95,12 @@ fn max_time_to_move_off_s() {
 fn never_phase_with_and_without_the_rear_mode_restriction() {
     // Elastic swing back in HOLD from 1 s to 1.2 s, a real roll-back in ROLL from 3 s to 3.5 s.
     let r = record(5.0, |s| {
-        if (1.0..1.2).contains(&s.t) {
-            s.phase = Phase::Rollback;
+        if (1.0..1.2).contains(&s.out.t) {
+            s.out.phase = Phase::Rollback;
         }
-        if (3.0..3.5).contains(&s.t) {
-            s.phase = Phase::Rollback;
-            s.rear_mode = RearMode::Roll;
+        if (3.0..3.5).contains(&s.out.t) {
+            s.out.phase = Phase::Rollback;
+            s.out.rear_mode = RearMode::Roll;
         }
     });
     let v = fails("kind = \"never_phase\"\nphase = \"ROLLBACK\"", &r);
@@ -123,7 +121,9 @@ fn never_phase_with_and_without_the_rear_mode_restriction() {
 
 #[test]
 fn peak_jerk_of_an_acceleration_step_is_the_step_over_the_window() {
-    let r = record(2.0, |s| s.accel = if s.t >= 1.0 { 1.0 } else { 0.0 });
+    let r = record(2.0, |s| {
+        s.out.accel = if s.out.t >= 1.0 { 1.0 } else { 0.0 }
+    });
     let (j, t) = peak_jerk(&r.samples, 0.05).unwrap();
     assert!((j - 20.0).abs() < 0.5, "peak {j} at {t}");
     assert!((1.0..1.11).contains(&t), "at {t}");
@@ -134,13 +134,17 @@ fn peak_jerk_of_an_acceleration_step_is_the_step_over_the_window() {
 #[test]
 fn peak_jerk_of_a_ramp_is_its_slope_and_a_spike_is_filtered() {
     // a = 3 t: jerk 3 m/s^3 everywhere.
-    let r = record(1.0, |s| s.accel = 3.0 * s.t);
+    let r = record(1.0, |s| s.out.accel = 3.0 * s.out.t);
     let (j, _) = peak_jerk(&r.samples, 0.05).unwrap();
     assert!((j - 3.0).abs() < 1e-6, "{j}");
     // One 1 ms sample at 10 m/s^2: a naive derivative says 10^4 m/s^3, the filter
     // at most area / w^2 = 0.01 / 0.0025 = 4 m/s^3.
     let r = record(1.0, |s| {
-        s.accel = if (s.t - 0.5).abs() < 1e-6 { 10.0 } else { 0.0 }
+        s.out.accel = if (s.out.t - 0.5).abs() < 1e-6 {
+            10.0
+        } else {
+            0.0
+        }
     });
     let (j, _) = peak_jerk(&r.samples, 0.05).unwrap();
     assert!(j <= 4.0 + 1e-9 && j > 3.0, "{j}");
@@ -151,7 +155,9 @@ fn peak_jerk_of_a_ramp_is_its_slope_and_a_spike_is_filtered() {
 
 #[test]
 fn max_peak_jerk_mps3() {
-    let r = record(2.0, |s| s.accel = if s.t >= 1.0 { 1.0 } else { 0.0 });
+    let r = record(2.0, |s| {
+        s.out.accel = if s.out.t >= 1.0 { 1.0 } else { 0.0 }
+    });
     let v = passes("kind = \"max_peak_jerk_mps3\"\nlimit = 25.0", &r);
     assert!(v.message.contains("(window 0.050 s)"), "{}", v.message);
     fails("kind = \"max_peak_jerk_mps3\"\nlimit = 15.0", &r);
@@ -167,9 +173,9 @@ fn max_peak_jerk_mps3() {
 /// Torque ramps through M_k,roll at t = 2 s; the pressure falls to 0 at `release` (if any).
 fn releasing(release: Option<f64>) -> TestRecord {
     record(5.0, move |s| {
-        s.m_k = M_K_ROLL * s.t / 2.0;
-        s.brake_pressure_bar = match release {
-            Some(t) if s.t >= t => 0.0,
+        s.out.m_k = M_K_ROLL * s.out.t / 2.0;
+        s.pressure_bar = match release {
+            Some(t) if s.out.t >= t => 0.0,
             _ => 3.0,
         };
     })
@@ -195,7 +201,7 @@ fn brake_released_within_s() {
     );
     assert!(v.message.contains("never fell to p0"), "{}", v.message);
     // Torque never sufficient.
-    let weak = record(5.0, |s| s.m_k = 4000.0);
+    let weak = record(5.0, |s| s.out.m_k = 4000.0);
     let v = fails("kind = \"brake_released_within_s\"\nlimit = 1", &weak);
     assert!(
         v.message.contains("never reached M_k,roll"),
@@ -204,15 +210,15 @@ fn brake_released_within_s() {
     );
     // Exactly p0 counts as released.
     let at_p0 = record(5.0, |s| {
-        s.m_k = M_K_ROLL;
-        s.brake_pressure_bar = P0;
+        s.out.m_k = M_K_ROLL;
+        s.pressure_bar = P0;
     });
     passes("kind = \"brake_released_within_s\"\nlimit = 0", &at_p0);
 }
 
 /// The brake input times out from t = 3 s.
 fn brake_dies() -> TestRecord {
-    record(5.0, |s| s.brake_timeout = s.t >= 3.0)
+    record(5.0, |s| s.brake_timeout = s.out.t >= 3.0)
 }
 
 #[test]
@@ -246,7 +252,7 @@ fn timing(name: &str, nominal: Option<f64>, periods: &[f64]) -> MessageTiming {
     MessageTiming {
         name: name.into(),
         id: 513,
-        direction: Direction::Tx,
+        direction: MessageDirection::Tx,
         nominal_period_s: nominal,
         frames: periods.len() as u64 + 1,
         periods: PeriodStats::from_periods(periods),

@@ -2,8 +2,9 @@
 
 #![allow(dead_code)]
 
-use hillsim::plant::{Phase, RearMode};
-use hillsim::testing::{RecordSample, TestRecord};
+use hillsim::plant::{Phase, Plant, RearMode, VehicleParams};
+use hillsim::sim::Sample;
+use hillsim::testing::TestRecord;
 
 /// `M_k,roll` of the synthetic records [N m].
 pub const M_K_ROLL: f64 = 8100.0;
@@ -11,25 +12,24 @@ pub const M_K_ROLL: f64 = 8100.0;
 pub const P0: f64 = 0.4;
 
 /// A sample of a truck held at rest at time `t`, with the brake at 3 bar.
-pub fn sample(t: f64) -> RecordSample {
-    RecordSample {
-        t,
-        x: 0.0,
-        v: 0.0,
-        accel: 0.0,
-        m_k: 0.0,
-        m_fw: 0.0,
-        brake_pressure_bar: 3.0,
-        phase: Phase::Stationary,
-        rear_mode: RearMode::Hold,
-        stuck: true,
-        torque_timeout: false,
-        brake_timeout: false,
-    }
+pub fn sample(t: f64) -> Sample {
+    let mut out = *Plant::new(VehicleParams::default())
+        .expect("the default truck")
+        .outputs();
+    out.t = t;
+    out.x = 0.0;
+    out.v = 0.0;
+    out.accel = 0.0;
+    out.m_k = 0.0;
+    out.m_fw = 0.0;
+    out.phase = Phase::Stationary;
+    out.rear_mode = RearMode::Hold;
+    out.stuck = true;
+    Sample::offline(out, 3.0)
 }
 
 /// A record of `duration` s sampled every `step` s, each sample shaped by `f`.
-pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut RecordSample)) -> TestRecord {
+pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> TestRecord {
     let n = (duration / step).round() as usize;
     let samples = (0..=n)
         .map(|i| {
@@ -50,6 +50,6 @@ pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut RecordSample)) -> 
 }
 
 /// As [`record_every`], every millisecond.
-pub fn record(duration: f64, f: impl Fn(&mut RecordSample)) -> TestRecord {
+pub fn record(duration: f64, f: impl Fn(&mut Sample)) -> TestRecord {
     record_every(1e-3, duration, f)
 }

@@ -1,33 +1,61 @@
-//! A batch of test scenarios, as `hillsim test` runs it with any runner.
+//! A batch of test scenarios, as `hillsim test` runs it with any runner, and what it leaves
+//! behind.
 //!
 //! Owns the batch's rules: every scenario is loaded and checked against the runner before any
-//! runs (a bad file, a scenario the runner cannot run, or two scenarios of one name refuse the
-//! batch: exit 2); each is run, judged and reported (a line per assertion, and under the output
-//! folder a plot with the limits drawn in and a trace); the JUnit and JSON reports at the end;
-//! exit 0 when all pass, 1 when any assertion fails or a report cannot be written. It must not
-//! run a scenario itself: a [`TestRunner`] (offline, virtual time, a bus) does.
+//! runs (a bad file, a scenario without assertions or one the runner cannot run, or two
+//! scenarios of one name refuse the batch: exit 2); each is run, judged and reported (a line
+//! per assertion, and under the output folder, through `super::recorder`, a trace and a plot
+//! with the limits drawn in); the JUnit and JSON reports at the end; exit 0 when all pass, 1
+//! when any assertion fails or a report cannot be written. It must not run or judge a
+//! scenario itself: a `TestRunner` (offline, virtual time, a bus) runs, `crate::testing`
+//! judges.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::console;
-use super::evaluate::{evaluate, ScenarioResult};
 use super::json::write_json;
 use super::junit::write_junit;
-use super::offline::{folder_name, EXIT_BAD_SCENARIO, EXIT_FAIL, EXIT_PASS};
-use super::plot::write_plot;
-use super::record::TestRecord;
-use super::scenario::{load_test_scenario, TestScenario};
-use crate::report::trace::TraceWriter;
-use crate::sim::Sample;
+use super::limits::limit_marks;
+use super::recorder::{plot_title, Recorder};
+use crate::config::{load_test_scenario, Scenario, CONFIG_EXIT_CODE};
+use crate::testing::{evaluate, OfflineRunner, ScenarioResult, TestRunner};
 
-/// Something that runs a test scenario and records it.
-pub trait TestRunner {
-    /// Why this runner cannot run `ts`, before anything runs (`None`: it can).
-    fn refuses(&self, ts: &TestScenario) -> Option<String>;
-    /// Runs `ts`, handing every recorded sample to `row` (for the trace).
-    fn record(&self, ts: &TestScenario, row: &mut dyn FnMut(&Sample))
-        -> Result<TestRecord, String>;
+/// Exit code: every assertion of every scenario passed.
+pub const EXIT_PASS: i32 = 0;
+/// Exit code: an assertion failed, or a report could not be written.
+pub const EXIT_FAIL: i32 = 1;
+/// Exit code: a scenario was refused (bad file, or not runnable by this runner).
+pub const EXIT_BAD_SCENARIO: i32 = CONFIG_EXIT_CODE;
+
+/// The `hillsim test --offline` batch: [`run_batch`] with the offline runner.
+pub fn run_offline(
+    scenario_paths: &[PathBuf],
+    junit: Option<&Path>,
+    json: Option<&Path>,
+    out_dir: Option<&Path>,
+) -> i32 {
+    run_batch(scenario_paths, &OfflineRunner, junit, json, out_dir)
+}
+
+/// The output folder for a scenario name: characters other than letters, digits, `.`, `-`
+/// and `_` become `_`, so that a name cannot lead out of the output folder.
+pub fn folder_name(name: &str) -> String {
+    let clean: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if clean.chars().all(|c| c == '.') {
+        clean.replace('.', "_")
+    } else {
+        clean
+    }
 }
 
 /// Loads, checks, runs, judges and reports `scenario_paths` with `runner`; returns the exit code.
@@ -42,7 +70,7 @@ pub fn run_batch(
         eprintln!("error: no test scenario given");
         return EXIT_BAD_SCENARIO;
     }
-    let mut scenarios: Vec<TestScenario> = Vec::new();
+    let mut scenarios: Vec<Scenario> = Vec::new();
     let mut refused = false;
     for p in scenario_paths {
         let ts = match load_test_scenario(p) {
@@ -115,34 +143,34 @@ pub fn run_batch(
 /// (the verdicts stand regardless).
 fn run_one(
     runner: &dyn TestRunner,
-    ts: &TestScenario,
+    s: &Scenario,
     dir: Option<&Path>,
 ) -> Result<(ScenarioResult, bool), String> {
     let mut ok = true;
-    let mut trace = None;
+    let mut rec = None;
     if let Some(d) = dir {
-        match std::fs::create_dir_all(d).and_then(|_| TraceWriter::create(&d.join("trace.csv"))) {
-            Ok(t) => trace = Some(t),
+        match Recorder::create(d) {
+            Ok(r) => rec = Some(r),
             Err(e) => {
-                eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
+                let reason = e.reason();
+                eprintln!(
+                    "error: cannot write {}: {reason}",
+                    d.join("trace.csv").display()
+                );
                 ok = false;
             }
         }
     }
-    let mut trace_error = None;
     let started = Instant::now();
-    let record = runner.record(ts, &mut |row| {
-        if let (Some(t), None) = (trace.as_mut(), &trace_error) {
-            trace_error = t.row(row).err();
+    let record = runner.record(s, &mut |row| {
+        if let Some(r) = rec.as_mut() {
+            r.row(row);
         }
     })?;
-    let result = evaluate(ts, &record, started.elapsed().as_secs_f64());
-    if let Some(d) = dir {
-        if let Some(e) = trace_error.or_else(|| trace.and_then(|t| t.finish().err())) {
-            eprintln!("error: cannot write {}: {e}", d.join("trace.csv").display());
-            ok = false;
-        }
-        if let Err(e) = write_plot(&d.join("plot.png"), ts, &record) {
+    let result = evaluate(s, &record, started.elapsed().as_secs_f64());
+    if let Some(r) = rec {
+        let title = plot_title(&s.name, &s.description);
+        if let Err(e) = r.finish(&title, &limit_marks(s, &record), None) {
             eprintln!("error: {e}");
             ok = false;
         }

@@ -1,20 +1,17 @@
-//! The plot of a test run: the paper's Fig. 4 curves with the assertions' limits drawn in.
+//! The limits of a test drawn into its plot: the paper's Fig. 4 curves with the assertions'
+//! limits and the fault windows marked.
 //!
 //! Owns which limit becomes which mark (roll-back limits as displacement lines at `-limit`,
 //! time limits as vertical lines, `M_k,roll` as a torque line, fault windows as vertical
-//! lines). It must not draw: `crate::report::plot` renders.
+//! lines). It must not draw (`super::plot` renders) nor write (`super::recorder` does).
 
-use std::path::Path;
-
-use super::assertion::Check;
-use super::fault::FaultKind;
-use super::measure;
-use super::record::TestRecord;
-use super::scenario::TestScenario;
-use crate::report::plot::{write_fig4_png, Axis, Fig4Series, Mark, PlotError, PlotMarks};
+use super::plot::{Axis, Mark, PlotMarks};
+use crate::config::{Check, FaultKind, Scenario};
+use crate::sim::figures;
+use crate::testing::TestRecord;
 
 /// The marks for `scenario`'s limits over `record`.
-pub fn limit_marks(scenario: &TestScenario, record: &TestRecord) -> PlotMarks {
+pub fn limit_marks(scenario: &Scenario, record: &TestRecord) -> PlotMarks {
     let mut m = PlotMarks::default();
     for a in &scenario.assertions {
         match &a.check {
@@ -39,7 +36,10 @@ pub fn limit_marks(scenario: &TestScenario, record: &TestRecord) -> PlotMarks {
                     Axis::Torque,
                     format!("M_k,roll = {:.0} N m", record.m_k_roll),
                 ));
-                if let Some(t0) = measure::brake_release(record).torque_sufficient_s {
+                if let Some(t0) =
+                    figures::brake_release(&record.samples, record.m_k_roll, record.p0_bar)
+                        .torque_sufficient_s
+                {
                     m.vlines.push(Mark::new(
                         t0 + limit_s,
                         Axis::Time,
@@ -65,32 +65,4 @@ pub fn limit_marks(scenario: &TestScenario, record: &TestRecord) -> PlotMarks {
         }
     }
     m
-}
-
-/// The Fig. 4 series of a record.
-pub fn series(record: &TestRecord) -> Fig4Series {
-    let mut s = Fig4Series::default();
-    for r in &record.samples {
-        s.push(r.t, r.m_k, r.m_fw, r.v, r.x, r.phase);
-    }
-    s
-}
-
-/// Writes the plot with the limits drawn in to `path` (PNG).
-pub fn write_plot(
-    path: &Path,
-    scenario: &TestScenario,
-    record: &TestRecord,
-) -> Result<(), PlotError> {
-    let title = if scenario.description.is_empty() {
-        scenario.name.clone()
-    } else {
-        format!("{}: {}", scenario.name, scenario.description)
-    };
-    write_fig4_png(
-        path,
-        &title,
-        &series(record),
-        &limit_marks(scenario, record),
-    )
 }

@@ -1,8 +1,9 @@
-//! Fault declarations of a test scenario (`[[fault]]`), parsed and checked, not applied.
+//! Fault declarations of a scenario (`[[fault]]`), parsed and checked, not applied.
 //!
-//! Owns the typed [`Fault`] list the bus layer applies (issue 5, item 4) and the rules of
-//! each fault's keys. It must not touch frames: the bus runner applies the faults, seeded by
-//! the scenario's `seed`, and reports back a `FaultFiring` per fault.
+//! Owns the typed [`Fault`] list the plant's bus layer applies (`crate::node::faults`), the
+//! [`MessageDirection`] a fault acts in, and the rules of each fault's keys. It must not touch
+//! frames: the node applies the faults, seeded by the scenario's `seed`, and accounts for each
+//! in a `crate::sim::FaultFiring`.
 //!
 //! # Format
 //! Every entry has `kind` and, except `tx_outage`, `message` (a DBC message name). Optional
@@ -20,10 +21,29 @@
 
 use serde::Serialize;
 
-use super::record::Direction;
-use super::scenario::{location_of, non_negative, non_negative_integer, refuse_for_kind};
-use crate::config::toml_reader::{Entry, Fields};
-use crate::config::{ConfigError, Location};
+use super::error::{ConfigError, Location};
+use super::toml_reader::{Entry, Fields};
+use super::values::{location_of, non_negative, non_negative_integer, refuse_for_kind};
+
+/// Which way a message goes, seen from the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MessageDirection {
+    /// Received by the plant (EngineTorque, BrakePressure, PlantCommand).
+    Rx,
+    /// Sent by the plant (WheelSpeeds, BodyMotion, PlantState, PlantClock).
+    Tx,
+}
+
+impl MessageDirection {
+    /// `"rx"` or `"tx"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MessageDirection::Rx => "rx",
+            MessageDirection::Tx => "tx",
+        }
+    }
+}
 
 /// How often a rate-driven fault acts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -108,7 +128,7 @@ pub struct Fault {
     #[serde(flatten)]
     pub kind: FaultKind,
     /// Frames it acts on: received or sent by the plant (`Tx` for `tx_outage`).
-    pub direction: Direction,
+    pub direction: MessageDirection,
     /// When it acts.
     pub window: Window,
     /// Where its `kind` is written in the scenario file.
@@ -169,10 +189,10 @@ impl Fault {
 }
 
 /// The direction a message of hillsim's own DBC takes, seen from the plant.
-pub fn default_direction(message: &str) -> Option<Direction> {
+pub fn default_direction(message: &str) -> Option<MessageDirection> {
     match message {
-        "EngineTorque" | "BrakePressure" | "PlantCommand" => Some(Direction::Rx),
-        "WheelSpeeds" | "BodyMotion" | "PlantState" | "PlantClock" => Some(Direction::Tx),
+        "EngineTorque" | "BrakePressure" | "PlantCommand" => Some(MessageDirection::Rx),
+        "WheelSpeeds" | "BodyMotion" | "PlantState" | "PlantClock" => Some(MessageDirection::Tx),
         _ => None,
     }
 }
@@ -193,7 +213,7 @@ const FAULT_KEYS: &[&str] = &[
 ];
 
 /// Reads `[[fault]]` entry `index`; `duration_s` bounds its window.
-pub(super) fn read_fault(
+pub(crate) fn read_fault(
     mut t: Fields<'_, '_>,
     index: usize,
     duration_s: f64,
@@ -233,7 +253,7 @@ pub(super) fn read_fault(
         return Ok(Fault {
             index,
             kind: FaultKind::TxOutage,
-            direction: Direction::Tx,
+            direction: MessageDirection::Tx,
             window,
             location,
         });
@@ -245,8 +265,8 @@ pub(super) fn read_fault(
     let message = message_text(&message_entry)?;
     let direction = match t.get("direction") {
         Some(d) => match d.string()? {
-            "rx" => Direction::Rx,
-            "tx" => Direction::Tx,
+            "rx" => MessageDirection::Rx,
+            "tx" => MessageDirection::Tx,
             other => {
                 return Err(d.error(format_args!(
                     "must be \"rx\" (received by the plant) or \"tx\" (sent by the plant), \

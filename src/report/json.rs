@@ -1,13 +1,13 @@
 //! The JSON report: every scenario's verdicts, faults fired and message timing (serde).
 //!
 //! Owns the document's top level. It must not judge nor print; the per-scenario content is
-//! `super::evaluate::ScenarioResult` as it serializes.
+//! `crate::testing::ScenarioResult` as it serializes.
 
 use std::path::Path;
 
 use serde::Serialize;
 
-use super::evaluate::ScenarioResult;
+use crate::testing::ScenarioResult;
 
 /// The document written by `--json`.
 #[derive(Debug, Serialize)]

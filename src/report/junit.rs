@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::evaluate::ScenarioResult;
+use crate::testing::ScenarioResult;
 
 /// `s` escaped for an XML attribute value: `& < > " '` as entities, tab, newline and
 /// carriage return as character references (so that the value keeps them), other characters

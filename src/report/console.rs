@@ -2,11 +2,11 @@
 //! faults that fired, and a closing tally.
 //!
 //! Owns the wording a person reads in a terminal or CI log. It must not judge (verdicts come
-//! from `super::evaluate`) nor write files.
+//! from `crate::testing::evaluate`) nor write files.
 
 use std::fmt::Write as _;
 
-use super::evaluate::ScenarioResult;
+use crate::testing::ScenarioResult;
 
 /// The lines for one scenario, each ending in a newline.
 pub fn scenario_text(r: &ScenarioResult) -> String {

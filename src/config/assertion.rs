@@ -1,8 +1,8 @@
-//! Assertions of a test scenario (`[[assert]]`): what is checked, and its limit.
+//! Assertions of a scenario (`[[assert]]`): what is checked, and its limit.
 //!
 //! Owns the typed [`Check`] list, each kind's keys and their rules, and the meaning of every
-//! kind (documented on [`Check`]'s variants). It must not measure: `super::measure` computes
-//! the figures and `super::evaluate` compares them with the limits.
+//! kind (documented on [`Check`]'s variants). It must not measure: `crate::sim::figures`
+//! computes the figures and `crate::testing::evaluate` compares them with the limits.
 //!
 //! # Format
 //! Every entry has `kind`, and optionally `name` (shown in reports; default: the kind, or
@@ -22,9 +22,9 @@
 
 use serde::Serialize;
 
-use super::scenario::{location_of, refuse_for_kind};
-use crate::config::toml_reader::{Entry, Fields};
-use crate::config::{ConfigError, Location};
+use super::error::{ConfigError, Location};
+use super::toml_reader::{Entry, Fields};
+use super::values::{location_of, refuse_for_kind};
 use crate::plant::{Phase, RearMode};
 
 /// Default width of the jerk filter [s].
@@ -58,14 +58,14 @@ impl InputSel {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Check {
     /// The largest distance behind the braked rest position, `max(0, -min x)` (as
-    /// `sim::analysis`), must not exceed `limit_m`.
+    /// `crate::sim::figures`), must not exceed `limit_m`.
     #[serde(rename = "max_rollback_m")]
     MaxRollback { limit_m: f64 },
     /// The same figure must be at least `limit_m`: documents a roll-back a law is known to
     /// cause (SPEC P10), so that a change that hides it is noticed.
     #[serde(rename = "min_rollback_m")]
     MinRollback { limit_m: f64 },
-    /// The first time `x >= 0.1 m` (`sim::analysis::MOVE_OFF_DISTANCE`) must be at most
+    /// The first time `x >= 0.1 m` (`crate::sim::figures::MOVE_OFF_DISTANCE`) must be at most
     /// `limit_s`; never moving off fails.
     #[serde(rename = "max_time_to_move_off_s")]
     MaxTimeToMoveOff { limit_s: f64 },
@@ -151,7 +151,7 @@ const KINDS: &str = "max_rollback_m, min_rollback_m, max_time_to_move_off_s, nev
                      expect_input_timeout, cycle_time";
 
 /// Reads `[[assert]]` entry `index`.
-pub(super) fn read_assertion(
+pub(crate) fn read_assertion(
     mut t: Fields<'_, '_>,
     _index: usize,
 ) -> Result<Assertion, ConfigError> {
