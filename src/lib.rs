@@ -30,6 +30,7 @@ pub mod codec;
 pub mod config;
 pub mod control;
 pub mod ecu;
+pub mod location;
 pub mod node;
 pub mod plant;
 pub mod ports;

@@ -7,7 +7,7 @@
 //! The behaviour relative to cantools is listed in the `codec` module documentation.
 
 use super::model::{Message, Multiplexing, Signal, ValueKind};
-use super::plan::{read_words, write_words, WordStep};
+use super::plan::{read_words, round_half_even, write_words, WordStep};
 
 /// Where a signal's bits are, for the decoding loop.
 enum At<'a> {
@@ -108,21 +108,6 @@ pub enum EncodeError {
 fn sign_extend(bits: u64, size: u32) -> i64 {
     let shift = 64 - size;
     ((bits << shift) as i64) >> shift
-}
-
-/// Round half to even, as Python's `round` (and `f64::round_ties_even`), without the library
-/// call that `round_ties_even` becomes on baseline x86-64: adding and subtracting 2^52 rounds
-/// in the FPU's round-to-nearest-even mode. Values of 2^52 and more are already integers.
-#[inline]
-pub(crate) fn round_half_even(x: f64) -> f64 {
-    const TWO_52: f64 = 4_503_599_627_370_496.0;
-    let a = x.abs();
-    if a < TWO_52 {
-        let r = (a + TWO_52) - TWO_52;
-        r.copysign(x)
-    } else {
-        x
-    }
 }
 
 fn in_ranges(ranges: &[(u64, u64)], v: u64) -> bool {
@@ -518,7 +503,7 @@ impl Message {
 
 #[cfg(test)]
 mod tests {
-    use super::round_half_even;
+    use crate::codec::plan::round_half_even;
 
     #[test]
     fn saturation_at_every_signed_size_stays_in_range() {

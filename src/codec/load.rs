@@ -22,37 +22,9 @@ use can_dbc::{
 };
 
 use super::layout::{ByteOrder, Layout};
-use super::model::{CanId, Database, Message, Multiplexing, Signal, ValueKind};
+use super::model::{self, CanId, Database, Message, Multiplexing, Signal, ValueKind};
 use super::warnings;
-
-/// A file that cannot be loaded, with where and what was expected.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct LoadError {
-    /// The file (as given).
-    pub file: String,
-    /// 1-based line, 0 when the error is not about the content (I/O).
-    pub line: usize,
-    /// 1-based column.
-    pub column: usize,
-    /// What is wrong, and what was expected.
-    pub message: String,
-}
-
-impl fmt::Display for LoadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.line == 0 {
-            write!(f, "{}: {}", self.file, self.message)
-        } else {
-            write!(
-                f,
-                "{}:{}:{}: {}",
-                self.file, self.line, self.column, self.message
-            )
-        }
-    }
-}
-
-impl std::error::Error for LoadError {}
+use crate::location::{LocatedError, Location};
 
 /// Decode file bytes: UTF-8 (a BOM is dropped) or else Windows-1252.
 pub fn decode_text(bytes: &[u8]) -> String {
@@ -67,20 +39,16 @@ pub fn decode_text(bytes: &[u8]) -> String {
 }
 
 /// Load a DBC file from disk.
-pub fn load_file(path: impl AsRef<Path>) -> Result<Database, LoadError> {
+pub fn load_file(path: impl AsRef<Path>) -> Result<Database, LocatedError> {
     let path = path.as_ref();
     let name = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| LoadError {
-        file: name.clone(),
-        line: 0,
-        column: 0,
-        message: format!("cannot read: {e}"),
-    })?;
+    let bytes =
+        std::fs::read(path).map_err(|e| LocatedError::file(path, format!("cannot read: {e}")))?;
     load_str(&decode_text(&bytes), &name)
 }
 
 /// Load DBC text; `source` names it in errors and warnings.
-pub fn load_str(text: &str, source: &str) -> Result<Database, LoadError> {
+pub fn load_str(text: &str, source: &str) -> Result<Database, LocatedError> {
     // The grammar wants line ends it can see: normalise CR-only and CRLF files.
     let normalised;
     let text = if text.contains('\r') {
@@ -93,14 +61,10 @@ pub fn load_str(text: &str, source: &str) -> Result<Database, LoadError> {
     Builder::new(&dbc, text, source).build()
 }
 
+/// Where byte `offset` of `text` is (the column in characters, as for every located error).
 fn line_col_of_offset(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before
-        .rfind('\n')
-        .map_or(before.len(), |p| before.len() - p - 1)
-        + 1;
-    (line, col)
+    let at = Location::of_offset(text, offset);
+    (at.line, at.col)
 }
 
 /// Byte offset of the first occurrence of `needle` not inside a longer token.
@@ -129,16 +93,11 @@ fn rule_name(rule: impl fmt::Debug) -> String {
     format!("{rule:?}").replace('_', " ")
 }
 
-fn parse_error(text: &str, source: &str, e: &DbcError) -> LoadError {
+fn parse_error(text: &str, source: &str, e: &DbcError) -> LocatedError {
     use pest::error::{ErrorVariant, LineColLocation};
     let at_token = |tok: &str, what: String| {
         let (line, column) = find_token(text, tok).map_or((1, 1), |o| line_col_of_offset(text, o));
-        LoadError {
-            file: source.to_string(),
-            line,
-            column,
-            message: what,
-        }
+        LocatedError::at_location(Path::new(source), Location { line, col: column }, what)
     };
     match e {
         DbcError::Pest(pe) => {
@@ -173,12 +132,7 @@ fn parse_error(text: &str, source: &str, e: &DbcError) -> LoadError {
                 ErrorVariant::ParsingError { .. } => format!("syntax error: unexpected {found}"),
                 ErrorVariant::CustomError { message } => format!("syntax error: {message}"),
             };
-            LoadError {
-                file: source.to_string(),
-                line,
-                column,
-                message,
-            }
+            LocatedError::at_location(Path::new(source), Location { line, col: column }, message)
         }
         DbcError::InvalidFloat(s) => at_token(s, format!("expected a number, found \"{s}\"")),
         DbcError::InvalidInt(s) => at_token(s, format!("expected an integer, found \"{s}\"")),
@@ -196,12 +150,11 @@ fn parse_error(text: &str, source: &str, e: &DbcError) -> LoadError {
             s,
             format!("expected a multiplexer indicator (M, mN or mNM), found \"{s}\""),
         ),
-        other => LoadError {
-            file: source.to_string(),
-            line: 1,
-            column: 1,
-            message: format!("cannot parse (position unknown: the parser gave none): {other}"),
-        },
+        other => LocatedError::at_location(
+            Path::new(source),
+            Location { line: 1, col: 1 },
+            format!("cannot parse (position unknown: the parser gave none): {other}"),
+        ),
     }
 }
 
@@ -294,19 +247,18 @@ impl<'a> Builder<'a> {
         }
     }
 
-    fn error_at(&self, needle: &str, message: String) -> LoadError {
+    fn error_at(&self, needle: &str, message: String) -> LocatedError {
         let (line, column) =
             find_token(self.text, needle).map_or((1, 1), |o| line_col_of_offset(self.text, o));
-        LoadError {
-            file: self.source.to_string(),
-            line,
-            column,
+        LocatedError::at_location(
+            Path::new(self.source),
+            Location { line, col: column },
             message,
-        }
+        )
     }
 
     /// Error at the `SG_ name` line following message `BO_ raw_id`.
-    fn signal_error(&self, raw_id: u32, signal: &str, message: String) -> LoadError {
+    fn signal_error(&self, raw_id: u32, signal: &str, message: String) -> LocatedError {
         let bo = format!("BO_ {raw_id} ");
         let (line, column) = self
             .text
@@ -315,12 +267,11 @@ impl<'a> Builder<'a> {
                 find_token(&self.text[b..], signal).map(|o| line_col_of_offset(self.text, b + o))
             })
             .unwrap_or((1, 1));
-        LoadError {
-            file: self.source.to_string(),
-            line,
-            column,
+        LocatedError::at_location(
+            Path::new(self.source),
+            Location { line, col: column },
             message,
-        }
+        )
     }
 
     fn msg_attr(&self, raw_id: u32, name: &str) -> Option<&'a AttributeValue> {
@@ -350,7 +301,7 @@ impl<'a> Builder<'a> {
 
     /// can-dbc truncates a standard ID to 16 bits and keeps any extended value: check the IDs
     /// as written, refusing what cantools refuses (more than 11 or 29 bits).
-    fn check_ids(&self) -> Result<(), LoadError> {
+    fn check_ids(&self) -> Result<(), LocatedError> {
         let mut offset = 0;
         for line in self.text.split_inclusive('\n') {
             let trimmed = line.trim_start();
@@ -369,16 +320,15 @@ impl<'a> Builder<'a> {
                         let at =
                             offset + (line.len() - trimmed.len()) + 4 + (rest.len() - tok.len());
                         let (line, column) = line_col_of_offset(self.text, at);
-                        return Err(LoadError {
-                            file: self.source.to_string(),
-                            line,
-                            column,
-                            message: format!(
+                        return Err(LocatedError::at_location(
+                            Path::new(self.source),
+                            Location { line, col: column },
+                            format!(
                                 "{kind} frame ID 0x{value:X} has more than {bits} bits (expected a {kind} ID below 0x{:X}{})",
                                 1u64 << bits,
                                 if kind == "standard" { ", or bit 31 set for an extended ID" } else { "" }
                             ),
-                        });
+                        ));
                     }
                 }
             }
@@ -387,7 +337,7 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    fn build(self) -> Result<Database, LoadError> {
+    fn build(self) -> Result<Database, LocatedError> {
         self.check_ids()?;
         let dbc = self.dbc;
         let mut value_types: HashMap<(u32, &str), SignalExtendedValueType> = HashMap::new();
@@ -625,7 +575,7 @@ impl<'a> Builder<'a> {
                     match short.iter().position(|n| *n == pname) {
                         Some(p) => signals[i].mux.parent = Some((p, ids)),
                         None => {
-                            warnings.push(warnings::unknown_multiplexer(
+                            warnings.push(model::unknown_multiplexer(
                                 &name,
                                 &signals[i].name,
                                 pname,

@@ -39,15 +39,16 @@ pub mod layout;
 pub mod load;
 pub mod model;
 mod plan;
+pub mod signal;
 pub mod suggest;
 pub mod units;
 pub mod warnings;
 
 pub use binding::{BindError, Binding, BindingSpec, ResolvedBinding};
 pub use frame::{DecodeError, EncodeError, EncodeMode};
-pub use load::{load_file, load_str, LoadError};
+pub use load::{load_file, load_str};
+pub use model::LoadWarning;
 pub use model::{ByteOrder, CanId, Database, Message, Signal, ValueKind};
-pub use warnings::LoadWarning;
 
 /// The default message set, `dbc/hillsim.dbc`, compiled in.
 pub const BUILTIN_DBC: &str = include_str!("../../dbc/hillsim.dbc");

@@ -11,7 +11,8 @@
 //! It must not know about multiplexing, strict encoding or value tables (that is `frame`), nor
 //! about files.
 
-use super::model::{ByteOrder, Signal, ValueKind};
+use super::layout::ByteOrder;
+use super::signal::{Signal, ValueKind};
 
 /// How a step turns its raw bits into a number and back.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -164,11 +165,11 @@ impl WordStep {
         }
         if self.kind == StepKind::Int {
             // `as` saturates at i64's bounds and maps NaN to 0; then the signal's bounds.
-            let r = super::frame::round_half_even(raw) as i64;
+            let r = round_half_even(raw) as i64;
             return r.clamp(self.lo, self.hi) as u64 & self.mask;
         }
         match self.kind {
-            StepKind::Uint64 => super::frame::round_half_even(raw) as u64,
+            StepKind::Uint64 => round_half_even(raw) as u64,
             StepKind::Float32 => u64::from((raw as f32).to_bits()),
             _ => raw.to_bits(),
         }
@@ -245,6 +246,21 @@ pub(crate) fn write_words(out: &mut [u8], le: u64, be: u64) {
             let n = out.len();
             out.copy_from_slice(&bytes[..n]);
         }
+    }
+}
+
+/// Round half to even, as Python's `round` (and `f64::round_ties_even`), without the library
+/// call that `round_ties_even` becomes on baseline x86-64: adding and subtracting 2^52 rounds
+/// in the FPU's round-to-nearest-even mode. Values of 2^52 and more are already integers.
+#[inline]
+pub(crate) fn round_half_even(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    if a < TWO_52 {
+        let r = (a + TWO_52) - TWO_52;
+        r.copysign(x)
+    } else {
+        x
     }
 }
 

@@ -1,60 +1,10 @@
 //! Dubious but loadable DBC content: the checks run at load, reported by `dbc check`.
 //!
-//! Owns the list of warnings (overlapping signals, a signal past the message length,
-//! min > max, an unknown multiplexer, a duplicate ID) and the rules that find them. It must not
+//! Owns the rules that find the warnings (overlapping signals, a signal past the message
+//! length, min > max, an unknown multiplexer, a duplicate ID; their type is `model`'s). It must not
 //! refuse a file (that is `load`'s job for what cannot be represented) nor change the database.
 
-use std::fmt;
-
-use super::model::{Database, Message};
-
-/// What is dubious.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WarningKind {
-    /// Two signals that can be in the same frame share bits.
-    Overlap,
-    /// A signal extends past the message's length (it is never encoded nor decoded).
-    PastLength,
-    /// The signal's minimum is greater than its maximum.
-    MinAboveMax,
-    /// A signal names a multiplexer that is not in its message (it never takes part).
-    UnknownMultiplexer,
-    /// Two messages have the same identifier (the first one is found by ID).
-    DuplicateId,
-}
-
-/// One warning, naming the message and signal.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LoadWarning {
-    /// Kind of problem.
-    pub kind: WarningKind,
-    /// Message name.
-    pub message: String,
-    /// Signal name, when it is about a signal.
-    pub signal: Option<String>,
-    /// Human explanation.
-    pub text: String,
-}
-
-impl fmt::Display for LoadWarning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match &self.signal {
-            Some(s) => write!(f, "{}.{}: {}", self.message, s, self.text),
-            None => write!(f, "{}: {}", self.message, self.text),
-        }
-    }
-}
-
-pub(crate) fn unknown_multiplexer(message: &str, signal: &str, mux: &str) -> LoadWarning {
-    LoadWarning {
-        kind: WarningKind::UnknownMultiplexer,
-        message: message.to_string(),
-        signal: Some(signal.to_string()),
-        text: format!(
-            "multiplexer {mux} is not a signal of this message; the signal never takes part"
-        ),
-    }
-}
+use super::model::{Database, LoadWarning, Message, WarningKind};
 
 /// The multiplexer chain of a signal: (multiplexer index, value ranges) from itself upwards.
 fn chain(m: &Message, i: usize) -> Vec<(usize, &[(u64, u64)])> {

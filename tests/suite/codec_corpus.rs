@@ -53,7 +53,7 @@ fn every_corpus_file_loads_or_is_refused_clearly() {
                 eprintln!("{name}: refused as expected: {e}");
                 let why = expected_refusal.unwrap().1;
                 assert!(e.message.contains(why), "{name}: {e} should say {why}");
-                assert!(e.line >= 1 && e.column >= 1, "{e}");
+                assert!(e.line().unwrap() >= 1 && e.col().unwrap() >= 1, "{e}");
                 assert!(e.to_string().starts_with(&f.display().to_string()), "{e}");
             }
             (Ok(Err(e)), None) => failures.push(format!("{name}: unexpectedly refused: {e}")),

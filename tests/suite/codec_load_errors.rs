@@ -1,7 +1,7 @@
 //! Load errors carry file, line and column and say what was expected; dubious content loads
 //! with warnings; Windows-1252 text is read.
 
-use hillsim::codec::warnings::WarningKind;
+use hillsim::codec::model::WarningKind;
 use hillsim::codec::{load_file, load_str};
 
 const GOOD_HEAD: &str = "VERSION \"\"\n\nBU_: A B\n\n";
@@ -10,8 +10,12 @@ const GOOD_HEAD: &str = "VERSION \"\"\n\nBU_: A B\n\n";
 fn syntax_error_names_line_column_and_expectation() {
     let text = format!("{GOOD_HEAD}BO_ 100 Msg: 8 A\n SG_ Sig : 0|8@1+ (1,0) [0|255 \"\" B\n");
     let e = load_str(&text, "bad.dbc").unwrap_err();
-    assert_eq!((e.file.as_str(), e.line), ("bad.dbc", 6), "{e}");
-    assert!(e.column > 1, "{e}");
+    assert_eq!(
+        (e.path.to_str().unwrap(), e.line().unwrap()),
+        ("bad.dbc", 6),
+        "{e}"
+    );
+    assert!(e.col().unwrap() > 1, "{e}");
     assert!(e.message.contains("expected"), "{e}");
     assert!(e.to_string().starts_with("bad.dbc:6:"), "{e}");
 }
@@ -20,11 +24,11 @@ fn syntax_error_names_line_column_and_expectation() {
 fn semantic_errors_are_located_at_their_line() {
     let text = format!("{GOOD_HEAD}BO_ 100 Msg: 8 A\n SG_ Sig : 0|0@1+ (1,0) [0|255] \"\" B\n");
     let e = load_str(&text, "zero.dbc").unwrap_err();
-    assert_eq!(e.line, 6, "{e}");
+    assert_eq!(e.line().unwrap(), 6, "{e}");
     assert!(e.message.contains("size 0 bits, expected 1 to 64"), "{e}");
     let text = format!("{GOOD_HEAD}BO_ 4096 Msg: 8 A\n SG_ Sig : 0|8@1+ (1,0) [0|255] \"\" B\n");
     let e = load_str(&text, "id.dbc").unwrap_err();
-    assert_eq!((e.line, e.column), (5, 5), "{e}");
+    assert_eq!((e.line().unwrap(), e.col().unwrap()), (5, 5), "{e}");
     assert!(e.message.contains("more than 11 bits"), "{e}");
 }
 

@@ -21,6 +21,7 @@ mod codec_proptest;
 mod config_scenario;
 mod config_vehicle;
 mod demo_cli;
+mod layering;
 mod node_lockstep;
 mod node_realtime;
 mod plant_acceptance;
