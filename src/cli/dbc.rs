@@ -4,9 +4,9 @@
 //! `ID##<flags>HEX`, `(ts) iface ID#HEX`) and the text and JSON output. It must not hold codec
 //! logic: loading, encoding and decoding are `hillsim::codec`'s.
 //!
-//! Exit codes: 0 success; 1 some frames could not be decoded (each is reported, the rest are
-//! decoded); 2 a DBC file that cannot be loaded, an unknown message or signal, a value that
-//! cannot be encoded, or a malformed frame argument.
+//! Exit codes: 0 success; 1 some input lines or frames could not be decoded (each is reported by
+//! line number and skipped, the rest are decoded); 2 a DBC file that cannot be loaded, an unknown
+//! message or signal, a value that cannot be encoded, or a malformed frame argument.
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -245,21 +245,31 @@ pub struct Frame {
     pub fd: bool,
 }
 
-/// Parse `ID#HEX`, `ID##<flags>HEX` (cansend syntax; 8 ID digits mean an extended ID; dots
-/// between bytes are allowed).
+/// Parse `ID#HEX`, `ID##<flags>HEX` as `cansend` does: exactly 3 hex digits before `#` are a
+/// standard (11-bit) identifier, exactly 8 an extended (29-bit) one, and any other count is
+/// refused; dots between data bytes are allowed.
 pub fn parse_frame(text: &str) -> Result<Frame, String> {
     let (id_text, rest) = text
         .split_once('#')
         .ok_or_else(|| format!("\"{text}\": expected ID#HEX"))?;
-    let id_ok =
-        !id_text.is_empty() && id_text.len() <= 8 && id_text.chars().all(|c| c.is_ascii_hexdigit());
-    if !id_ok {
-        return Err(format!(
+    let extended = match id_text.len() {
+        3 => false,
+        8 => true,
+        _ => {
+            return Err(format!(
             "\"{text}\": expected a hex CAN ID of 3 (standard) or 8 (extended) digits before '#'"
-        ));
+        ))
+        }
+    };
+    if !id_text.chars().all(|c| c.is_ascii_hexdigit()) {
+        return Err(format!("\"{text}\": \"{id_text}\" is not a hex CAN ID"));
     }
     let raw = u32::from_str_radix(id_text, 16).map_err(|e| format!("\"{text}\": {e}"))?;
-    let extended = id_text.len() == 8 || raw > 0x7FF;
+    if !extended && raw > 0x7FF {
+        return Err(format!(
+            "\"{text}\": standard ID 0x{raw:03X} does not fit 11 bits (at most 7FF; write 8 digits for an extended ID)"
+        ));
+    }
     if extended && raw > 0x1FFF_FFFF {
         return Err(format!("\"{text}\": extended ID above 0x1FFFFFFF"));
     }
@@ -408,8 +418,21 @@ fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
         }
     } else {
         let stdin = std::io::stdin();
-        for (n, line) in stdin.lock().lines().enumerate() {
-            let Ok(line) = line else { break };
+        for (n, bytes) in stdin.lock().split(b'\n').enumerate() {
+            let bytes = match bytes {
+                Ok(b) => b,
+                Err(e) => {
+                    eprintln!("stdin:{}: cannot read: {e}", n + 1);
+                    failed += 1;
+                    break;
+                }
+            };
+            // A line that is not UTF-8 is reported and skipped; the lines after it still count.
+            let Ok(line) = std::str::from_utf8(&bytes) else {
+                eprintln!("stdin:{}: not valid UTF-8 text, skipped", n + 1);
+                failed += 1;
+                continue;
+            };
             let trimmed = line.trim();
             if trimmed.is_empty() {
                 continue;
@@ -437,7 +460,7 @@ fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
         }
     }
     if failed > 0 {
-        eprintln!("{failed} frame(s) could not be decoded");
+        eprintln!("{failed} line(s) or frame(s) could not be decoded");
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS
@@ -526,7 +549,26 @@ mod tests {
         let f = parse_frame("123##1AABB").unwrap();
         assert!(f.fd);
         assert_eq!(f.data, vec![0xAA, 0xBB]);
-        for bad in ["100", "xyz#00", "100#0", "100#GG", "123456789#00", "100#R"] {
+        // cansend's rule: the digit count, not the value, says standard or extended.
+        assert_eq!(
+            parse_frame("00000123#00").unwrap().id,
+            CanId::extended(0x123)
+        );
+        assert_eq!(parse_frame("7FF#").unwrap().id, CanId::standard(0x7FF));
+        for bad in [
+            "100",
+            "xyz#00",
+            "100#0",
+            "100#GG",
+            "123456789#00",
+            "100#R",
+            "800#00",
+            "1#00",
+            "0101#00",
+            "1234567#00",
+            "3FFFFFFF#00",
+            "10G#00",
+        ] {
             assert!(parse_frame(bad).is_err(), "{bad}");
         }
         assert_eq!(

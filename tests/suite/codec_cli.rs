@@ -6,6 +6,10 @@ use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
 fn hillsim(args: &[&str], stdin: Option<&str>) -> Output {
+    hillsim_bytes(args, stdin.unwrap_or("").as_bytes())
+}
+
+fn hillsim_bytes(args: &[&str], stdin: &[u8]) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hillsim"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
@@ -15,7 +19,7 @@ fn hillsim(args: &[&str], stdin: Option<&str>) -> Output {
         .spawn()
         .unwrap();
     let mut input = child.stdin.take().unwrap();
-    input.write_all(stdin.unwrap_or("").as_bytes()).unwrap();
+    input.write_all(stdin).unwrap();
     drop(input);
     child.wait_with_output().unwrap()
 }
@@ -114,6 +118,45 @@ fn decode_reads_candump_lines_and_reports_bad_ones() {
     );
     assert_eq!(lines[1]["error"], "unknown ID");
     assert!(text(&o.stderr).contains("stdin:3"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn a_line_that_is_not_utf8_is_reported_and_the_lines_after_it_still_decode() {
+    let mut log = b"(1700000000.000100) vcan0 100#D204000000000007\n".to_vec();
+    log.extend_from_slice(b"(1700000000.000150) vcan0 \xFF\xFE#00\n");
+    log.extend_from_slice(b"(1700000000.000200) vcan0 100#D204000000000007\n");
+    let o = hillsim_bytes(&["dbc", "decode", "dbc/hillsim.dbc"], &log);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("stdin:2: not valid UTF-8"), "{err}");
+    let out = text(&o.stdout);
+    assert_eq!(out.lines().count(), 2, "{out}");
+    assert!(
+        out.lines().all(|l| l.contains(" 100 EngineTorque: ")),
+        "{out}"
+    );
+}
+
+#[test]
+fn frame_ids_follow_cansend_three_digits_standard_eight_extended() {
+    let o = hillsim(
+        &[
+            "dbc",
+            "decode",
+            "--json",
+            "dbc/hillsim.dbc",
+            "00000100#D204000000000007",
+        ],
+        None,
+    );
+    let line: serde_json::Value = serde_json::from_str(text(&o.stdout).trim()).unwrap();
+    // 8 digits: the extended ID 0x100, which hillsim.dbc does not have (its 0x100 is standard).
+    assert_eq!(line["error"], "unknown ID", "{line}");
+    for bad in ["800#00", "0101#00"] {
+        let o = hillsim(&["dbc", "decode", "dbc/hillsim.dbc", bad], None);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).contains(bad), "{}", text(&o.stderr));
+    }
 }
 
 #[test]
