@@ -13,6 +13,7 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
+use crate::resources::loud;
 use hillsim::bus::{
     socketcan_available, BusError, BusTime, CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus,
     SocketCanConfig, TimestampedFrame, Transport,
@@ -45,12 +46,6 @@ fn vcan_ready(test: &str) -> bool {
             false
         }
     }
-}
-
-/// Writes to stderr past libtest's output capture, so that a skip shows in a passing run.
-fn loud(line: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{line}");
 }
 
 fn sid(id: u16) -> CanId {

@@ -24,7 +24,7 @@ fn hex(data: &[u8]) -> String {
 
 #[test]
 fn encoding_and_decoding_match_cantools() {
-    let Some(dir) = codec_common::corpus_dir("the cantools cross-check") else {
+    let Some(dir) = codec_common::corpus_dir(module_path!(), "the cantools cross-check") else {
         return;
     };
     let path = std::env::var("HILLSIM_VECTORS")

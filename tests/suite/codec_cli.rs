@@ -196,7 +196,7 @@ fn load_failure_exits_2_with_file_line_column() {
 
 #[test]
 fn check_runs_on_every_corpus_file() {
-    let Some(dir) = codec_common::corpus_dir("`dbc check` over the corpus") else {
+    let Some(dir) = codec_common::corpus_dir(module_path!(), "`dbc check` over the corpus") else {
         return;
     };
     let mut n = 0;

@@ -22,7 +22,7 @@ const REFUSED: &[(&str, &str)] = &[
 
 #[test]
 fn every_corpus_file_loads_or_is_refused_clearly() {
-    let Some(dir) = codec_common::corpus_dir("the corpus test") else {
+    let Some(dir) = codec_common::corpus_dir(module_path!(), "the corpus test") else {
         return;
     };
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)

@@ -28,6 +28,7 @@ mod plant_acceptance;
 mod plant_behaviour;
 mod plot_fig4;
 mod plot_nofont;
+mod resources;
 mod rt_loop;
 mod rt_mailbox;
 mod rt_priority;

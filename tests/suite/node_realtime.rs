@@ -101,7 +101,11 @@ fn node_publishes_supervises_and_flags_timeouts() {
 #[test]
 fn run_without_socketcan_says_so_and_exits_2() {
     if hillsim::bus::socketcan_available() {
-        eprintln!("SKIPPED run_without_socketcan_says_so_and_exits_2: this kernel has SocketCAN (covered by scripts/vcan-test.sh)");
+        crate::resources::missing(
+            "run_without_socketcan_says_so_and_exits_2",
+            "the refusal without SocketCAN",
+            "this kernel has SocketCAN (the refusal cannot happen here)",
+        );
         return;
     }
     let out = Command::new(env!("CARGO_BIN_EXE_hillsim"))

@@ -31,7 +31,11 @@ fn render(dir: &Path, name: &str, s: &Fig4Series, marks: &PlotMarks) -> Picture 
 fn font_expected() -> bool {
     let here = Path::new("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf").exists();
     if !here {
-        eprintln!("SKIPPED: text checks (no DejaVu Sans on this machine; the plot has no text)");
+        crate::resources::missing(
+            "plot_fig4",
+            "the text checks",
+            "no DejaVu Sans on this machine (Debian: fonts-dejavu-core); the plot has no text",
+        );
     }
     here
 }

@@ -79,7 +79,11 @@ fn refusal_is_reported_as_not_permitted() {
 #[test]
 fn granted_where_permitted() {
     if !is_root() {
-        eprintln!("SKIPPED granted_where_permitted: needs root (CI runs as root)");
+        crate::resources::missing(
+            "granted_where_permitted",
+            "SCHED_FIFO granted",
+            "not root (CI runs as root)",
+        );
         return;
     }
     std::thread::spawn(|| {

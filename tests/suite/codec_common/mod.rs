@@ -3,15 +3,16 @@
 use std::path::PathBuf;
 
 /// `../shared/dbc-corpus/cantools` beside the repository, or `None` after a loud SKIPPED line
-/// naming `what` did not run.
-pub fn corpus_dir(what: &str) -> Option<PathBuf> {
+/// naming `what` did not run (a failure with `HILLSIM_REQUIRE_RESOURCES=1`).
+pub fn corpus_dir(test: &str, what: &str) -> Option<PathBuf> {
     let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/dbc-corpus/cantools");
     if d.is_dir() {
         Some(d)
     } else {
-        eprintln!(
-            "SKIPPED: ../shared/dbc-corpus not found at {}; {what} did not run",
-            d.display()
+        crate::resources::missing(
+            test,
+            what,
+            &format!("../shared/dbc-corpus not found at {}", d.display()),
         );
         None
     }
