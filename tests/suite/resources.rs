@@ -56,7 +56,10 @@ fn a_missing_resource_fails_when_resources_are_required() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(!out.status.success(), "the child passed:\n{said}");
-    assert!(said.contains("nothing, on purpose, but HILLSIM_REQUIRE_RESOURCES=1"), "{said}");
+    assert!(
+        said.contains("nothing, on purpose, but HILLSIM_REQUIRE_RESOURCES=1"),
+        "{said}"
+    );
     // Without the switch the same call passes and says SKIPPED on stderr, uncaptured.
     let out = crate::child::command(
         &exe,

@@ -156,7 +156,12 @@ fn junit_is_well_formed_for_python_xml_etree() {
     let script = "import sys, xml.etree.ElementTree as E\n\
                   r = E.parse(sys.argv[1]).getroot()\n\
                   print(len(r.findall('testsuite')), len(list(r.iter('testcase'))), len(list(r.iter('failure'))))";
-    match Command::new("python3").arg("-c").arg(script).arg(&path).output() {
+    match Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+    {
         Ok(out) => {
             assert!(
                 out.status.success(),
@@ -165,9 +170,10 @@ fn junit_is_well_formed_for_python_xml_etree() {
             );
             assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "2 3 1");
         }
-        Err(e) => eprintln!(
-            "SKIPPED junit_is_well_formed_for_python_xml_etree: python3 cannot be run ({e}); \
-             roxmltree still checked the file in junit_parses_back_with_every_suite_case_and_failure"
+        Err(e) => crate::resources::missing(
+            "junit_is_well_formed_for_python_xml_etree",
+            "the check with python3's xml.etree (roxmltree still checked the file)",
+            &format!("python3 cannot be run ({e})"),
         ),
     }
 }
