@@ -1,7 +1,12 @@
-//! The uphill-start plant of `../shared/model/SPEC.md`: physics only.
+//! The uphill-start plant: physics only.
 //!
 //! Owns the vehicle's state, its parameters and the fixed-step integration. It must not know
 //! of I/O, clocks, files or CAN: callers hand it inputs and a `dt`, and read its outputs.
+//!
+//! The model it implements is stated below (the text of `src/plant/MODEL.md`); code comments
+//! cite its labels (D1.., P1..) and its section numbers.
+//!
+#![doc = include_str!("MODEL.md")]
 
 pub mod brake;
 pub mod coefficients;

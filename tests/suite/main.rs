@@ -22,6 +22,7 @@ mod config_scenario;
 mod config_vehicle;
 mod demo_cli;
 mod layering;
+mod model_statement;
 mod node_lockstep;
 mod node_realtime;
 mod plant_acceptance;
