@@ -1,5 +1,6 @@
 //! hillsim: a CAN-bus hardware-in-the-loop plant simulator of a heavy two-axle vehicle starting
-//! uphill, with elastic braked rear tyres (see `../shared/model/SPEC.md`).
+//! uphill, with elastic braked rear tyres. The model is stated in the [`plant`] module's doc
+//! (`src/plant/MODEL.md`); code comments cite its labels (D3, P7, ...) and its sections.
 //!
 //! The library holds everything but the command line; `src/main.rs` and `src/cli/` are the
 //! binary, a thin front end over it.
