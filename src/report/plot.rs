@@ -1,4 +1,4 @@
-//! The paper's Fig. 4 as a PNG picture of a run (issue 2, item 5: `DIR/plot.png`).
+//! The paper's Fig. 4 as a PNG picture of a run (`plot.png` of a run's output folder).
 //!
 //! Owns the rendering of a sampled trace into a picture: M_k and M_fw [N m] on the left axis,
 //! v [m/s] and x [m] on the right axis against t [s], the phases (SPEC section 6) as shaded

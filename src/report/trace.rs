@@ -1,8 +1,9 @@
-//! `trace.csv`: one row per output interval, header first (issue: `hillsim sim` outputs).
+//! `trace.csv`: one row per output interval (or per recorded step of a test), header first.
 //!
-//! Owns the column set and its formatting. It must not decide when rows are taken: callers
-//! hand it samples. Rows are written through a buffer and flushed on [`TraceWriter::finish`]
-//! (and on drop), so a run that stops early keeps every row it produced.
+//! Owns the column set and its formatting. It must not decide when rows are taken: the
+//! recorder (`super::recorder`) hands it samples. Rows are written through a buffer and
+//! flushed on [`TraceWriter::finish`] (and on drop), so a run that stops early keeps every row
+//! it produced.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -10,8 +11,9 @@ use std::path::Path;
 
 use crate::sim::Sample;
 
-/// The columns, in order. The first fifteen are the ones the issue names; the rest add what a
-/// bench user needs to read a run (pressure, stuck flag, engine and clutch, the P8/P9 flags).
+/// The columns, in order. The first fifteen are the plant's outputs of SPEC section 3 that a
+/// hill-start trace needs; the rest add what a bench user needs to read a run (pressure,
+/// stuck flag, engine and clutch, the P8/P9 flags).
 pub const COLUMNS: &[&str] = &[
     "t_s",
     "x_m",

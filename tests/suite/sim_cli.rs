@@ -123,3 +123,58 @@ fn a_bad_scenario_is_refused_with_file_line_and_exit_code_2() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("no/such/file.toml"));
 }
+
+#[test]
+fn a_test_scenario_with_a_builtin_ecu_runs_and_one_needing_a_bus_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = hillsim()
+        .args(["sim", "scenarios/hsa/safe-step-4500.toml", "--out"])
+        .arg(dir.path())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in ["trace.csv", "summary.json", "plot.png"] {
+        assert!(dir.path().join(f).is_file(), "{f} missing");
+    }
+
+    for (file, reason) in [
+        ("dead-brake-ecu.toml", "faults (1 [[fault]] entry)"),
+        ("frozen-brake-pressure.toml", "faults (1 [[fault]] entry)"),
+    ] {
+        let path = format!("scenarios/hsa/{file}");
+        let out = hillsim()
+            .args(["sim", &path, "--out"])
+            .arg(dir.path().join("refused"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{file}: {err}");
+        assert!(err.contains(&path) && err.contains(reason), "{file}: {err}");
+        assert!(!dir.path().join("refused").exists(), "nothing is written");
+    }
+}
+
+#[test]
+fn summary_and_verdicts_measure_rollback_and_move_off_alike() {
+    // The paper's law on a torque step rolls back (P10): both figures are non-trivial.
+    let s = hillsim::config::load_scenario(&scenario("hsa/paper-step-4500.toml")).unwrap();
+    let every_step = hillsim::config::Scenario {
+        output_every_s: s.dt_s,
+        ..s.clone()
+    };
+    let mut samples = Vec::new();
+    let r = run_scenario(&every_step, |x| samples.push(*x)).unwrap();
+    let (rollback, at) = hillsim::sim::figures::largest_rollback(&samples);
+    assert!(rollback > 1.0 && at.is_some(), "{rollback}");
+    assert_eq!(r.summary.largest_rollback_m, rollback);
+    assert_eq!(
+        r.summary.time_to_move_off_s,
+        hillsim::sim::figures::time_to_move_off(&samples)
+    );
+}

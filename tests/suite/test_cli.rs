@@ -137,3 +137,56 @@ fn bus_only_scenarios_are_refused_in_virtual_time() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("-i IFACE"));
 }
+
+#[test]
+fn an_offline_scenario_is_tested_when_it_asserts_and_refused_when_it_does_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let plain = root.join("scenarios/paper-fig4a.toml");
+    let out = hillsim()
+        .args(["test", "--offline"])
+        .arg(&plain)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&*plain.to_string_lossy()) && err.contains("no [[assert]]"),
+        "{err}"
+    );
+
+    // An offline scenario with an assertion: a torque ramp, a pressure table as the brake.
+    let text = r#"name = "ramp-released"
+duration_s = 12.0
+[torque]
+kind = "wheel"
+points = [[0.0, 0.0], [10.0, 9000.0]]
+[brake]
+points = [[0.0, 3.0], [8.0, 3.0], [8.5, 0.0]]
+[[assert]]
+kind = "max_time_to_move_off_s"
+limit = 12.0
+"#;
+    let asserting = dir.path().join("ramp-released.toml");
+    std::fs::write(&asserting, text).unwrap();
+    let out = hillsim()
+        .args(["test", "--offline"])
+        .arg(&asserting)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("PASS max_time_to_move_off_s"), "{stdout}");
+    let out = hillsim()
+        .args(["test", "--virtual"])
+        .arg(&asserting)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("pressure table"), "{err}");
+}
