@@ -7,11 +7,13 @@
 
 use std::time::Duration;
 
-use hillsim::bus::{BusClock, CanId, CanRx, CanTx, Frame, VirtualBus, VirtualClock};
+use hillsim::time::{RunClock, VirtualClock};
+
+use hillsim::bus::{CanId, CanRx, CanTx, Frame, VirtualBus};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let clock = VirtualClock::new();
-    let bus = VirtualBus::with_options(BusClock::Virtual(clock.clone()), 1024);
+    let bus = VirtualBus::with_options(RunClock::Virtual(clock.clone()), 1024);
     let engine = bus.node("engine");
     let mut plant = bus.node("plant");
     let torque_id = CanId::standard(0x100)?;

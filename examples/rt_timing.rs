@@ -15,6 +15,8 @@
 //! script's table; other lines are notes for a person.
 
 use std::hint::black_box;
+
+use hillsim::time::MonoTime;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
@@ -22,7 +24,7 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
 use hillsim::rt::{
-    mailbox, LatencyHistogram, LoopConfig, MonoTime, PeriodicMessage, PlantInputs, PlantPhysics,
+    mailbox, LatencyHistogram, LoopConfig, PeriodicMessage, PlantInputs, PlantPhysics,
     PreciseTimer, RealTimeLoop, Snapshot, TxScheduler,
 };
 

@@ -37,3 +37,4 @@ pub mod report;
 pub mod rt;
 pub mod sim;
 pub mod testing;
+pub mod time;

@@ -4,7 +4,7 @@
 //! * [`CanTx`]: hand a frame to the bus *without waiting* (`send`), returning the bus time of
 //!   the hand-over; a frame that cannot go out is counted and the error says why
 //!   ([`BusError`]). Shared by reference (`&self`, `Send + Sync`), so several tasks may send.
-//! * [`CanRx`]: the next received data frame with its [`BusTime`] stamp, either awaited
+//! * [`CanRx`]: the next received data frame with its [`MonoTime`] stamp, either awaited
 //!   (`recv().await`, for tokio tasks) or polled (`try_recv()`, no runtime needed, for
 //!   virtual-time stepping).
 //! * [`Transport::split`] turns a transport into its two halves so that the receive task and
@@ -23,10 +23,11 @@ mod error;
 mod frame;
 mod socketcan_bus;
 mod stats;
-mod time;
 mod virtual_bus;
 
 use std::future::Future;
+
+use crate::time::MonoTime;
 
 pub use error::BusError;
 pub use frame::{is_fd_len, CanId, Frame, FrameError, FrameKind, MAX_CLASSIC_LEN, MAX_FD_LEN};
@@ -35,15 +36,14 @@ pub use socketcan_bus::{
     DEFAULT_RX_BUFFER_BYTES, DEFAULT_RX_QUEUE_FRAMES,
 };
 pub use stats::{BusCounters, LinkState};
-pub use time::{BusClock, BusTime, VirtualClock};
 pub use virtual_bus::{VirtualBus, VirtualNode, VirtualRx, VirtualTx, DEFAULT_QUEUE_FRAMES};
 
-/// A received frame and when it arrived, on the transport's [`BusClock`]. For SocketCAN this is
+/// A received frame and when it arrived, on the transport's [`RunClock`]. For SocketCAN this is
 /// the kernel's receive timestamp mapped onto `CLOCK_MONOTONIC`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TimestampedFrame {
     /// Arrival time.
-    pub t: BusTime,
+    pub t: MonoTime,
     /// The frame.
     pub frame: Frame,
 }
@@ -52,7 +52,7 @@ pub struct TimestampedFrame {
 pub trait CanTx: Send + Sync {
     /// Hands `frame` to the bus without waiting and returns the bus time of the hand-over. On
     /// failure the frame is dropped (not queued for later) and counted under its cause.
-    fn send(&self, frame: &Frame) -> Result<BusTime, BusError>;
+    fn send(&self, frame: &Frame) -> Result<MonoTime, BusError>;
 
     /// The transport's counters now.
     fn counters(&self) -> BusCounters;
@@ -117,7 +117,7 @@ impl<T: CanTx + Clone + 'static, R: CanRx + 'static> Transport for Duplex<T, R> 
 }
 
 impl<T: CanTx, R: Send + Sync> CanTx for Duplex<T, R> {
-    fn send(&self, frame: &Frame) -> Result<BusTime, BusError> {
+    fn send(&self, frame: &Frame) -> Result<MonoTime, BusError> {
         self.tx.send(frame)
     }
 

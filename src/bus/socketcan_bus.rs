@@ -51,9 +51,10 @@ use tokio::sync::{mpsc, Notify};
 
 use super::stats::Stats;
 use super::{
-    BusCounters, BusError, BusTime, CanId, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState,
+    BusCounters, BusError, CanId, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState,
     TimestampedFrame,
 };
+use crate::time::MonoTime;
 
 /// Default requested receive buffer (`SO_RCVBUF`); see the module doc for the reasoning.
 pub const DEFAULT_RX_BUFFER_BYTES: usize = 8 << 20;
@@ -253,11 +254,11 @@ impl SocketCanTx {
 }
 
 impl CanTx for SocketCanTx {
-    fn send(&self, frame: &Frame) -> Result<BusTime, BusError> {
+    fn send(&self, frame: &Frame) -> Result<MonoTime, BusError> {
         match self.try_send(frame) {
             Ok(()) => {
                 self.shared.stats.sent();
-                Ok(BusTime::monotonic_now())
+                Ok(MonoTime::now())
             }
             Err(err) => {
                 self.shared.stats.send_failed(&err);
@@ -613,7 +614,7 @@ async fn read_until_lost(
         tokio::select! {
             read = sock.read() => match read {
                 Ok(Received::Data(frame, wall)) => {
-                    let t = wall.map_or_else(BusTime::monotonic_now, BusTime::from_wall_clock);
+                    let t = wall.map_or_else(MonoTime::now, MonoTime::from_wall_clock);
                     if shared.stats.link() == LinkState::BusOff {
                         shared.stats.set_link(LinkState::Up);
                     }

@@ -11,22 +11,21 @@
 //!
 //! It is usable from tokio tasks (`recv().await`) and without any runtime (`send` and
 //! `try_recv` are plain functions), so virtual-time stepping code can drive it deterministically
-//! with a [`VirtualClock`](super::VirtualClock). Link faults can be injected with
+//! with a [`VirtualClock`](crate::time::VirtualClock). Link faults can be injected with
 //! [`VirtualBus::set_link`], so that fault handling is testable without a kernel.
 //!
 //! It owns only the in-process delivery; it must not know SocketCAN or the codec.
 
 use std::collections::VecDeque;
+
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use tokio::sync::Notify;
 
 use super::stats::Stats;
-use super::{
-    BusClock, BusCounters, BusError, BusTime, CanRx, CanTx, Duplex, Frame, LinkState,
-    TimestampedFrame,
-};
+use super::{BusCounters, BusError, CanRx, CanTx, Duplex, Frame, LinkState, TimestampedFrame};
+use crate::time::{Clock, MonoTime, RunClock};
 
 /// Default receive queue length per node, in frames: about 0.8 s of a saturated 1 Mbit/s bus.
 pub const DEFAULT_QUEUE_FRAMES: usize = 16_384;
@@ -39,7 +38,7 @@ pub struct VirtualBus {
 
 #[derive(Debug)]
 struct BusInner {
-    clock: BusClock,
+    clock: RunClock,
     queue_frames: usize,
     nodes: Mutex<Vec<Arc<NodeShared>>>,
     link: Mutex<LinkState>,
@@ -68,11 +67,11 @@ impl Default for VirtualBus {
 impl VirtualBus {
     /// A bus on `CLOCK_MONOTONIC` with the default queue length.
     pub fn new() -> Self {
-        Self::with_options(BusClock::Monotonic, DEFAULT_QUEUE_FRAMES)
+        Self::with_options(RunClock::Monotonic, DEFAULT_QUEUE_FRAMES)
     }
 
     /// A bus stamping frames from `clock`, each node queueing at most `queue_frames` frames.
-    pub fn with_options(clock: BusClock, queue_frames: usize) -> Self {
+    pub fn with_options(clock: RunClock, queue_frames: usize) -> Self {
         Self {
             inner: Arc::new(BusInner {
                 clock,
@@ -107,7 +106,7 @@ impl VirtualBus {
     }
 
     /// The bus clock's current time.
-    pub fn now(&self) -> BusTime {
+    pub fn now(&self) -> MonoTime {
         self.inner.clock.now()
     }
 
@@ -141,7 +140,7 @@ impl VirtualBus {
 }
 
 impl BusInner {
-    fn deliver(&self, from: &Arc<NodeShared>, frame: &Frame) -> Result<BusTime, BusError> {
+    fn deliver(&self, from: &Arc<NodeShared>, frame: &Frame) -> Result<MonoTime, BusError> {
         if self.closed.load(Ordering::Acquire) {
             return Err(BusError::Closed);
         }
@@ -192,7 +191,7 @@ pub struct VirtualTx {
 }
 
 impl CanTx for VirtualTx {
-    fn send(&self, frame: &Frame) -> Result<BusTime, BusError> {
+    fn send(&self, frame: &Frame) -> Result<MonoTime, BusError> {
         let result = self.bus.deliver(&self.node, frame);
         match &result {
             Ok(_) => self.node.stats.sent(),
@@ -256,7 +255,8 @@ mod tests {
     use std::time::Duration;
 
     use super::*;
-    use crate::bus::{CanId, Transport, VirtualClock};
+    use crate::bus::{CanId, Transport};
+    use crate::time::{RunClock, VirtualClock};
 
     fn frame(id: u16, byte: u8) -> Frame {
         Frame::classic(CanId::standard(id).unwrap(), &[byte]).unwrap()
@@ -282,24 +282,24 @@ mod tests {
     #[test]
     fn order_and_timestamps_follow_the_virtual_clock() {
         let clock = VirtualClock::new();
-        let bus = VirtualBus::with_options(BusClock::Virtual(clock.clone()), 64);
+        let bus = VirtualBus::with_options(RunClock::Virtual(clock.clone()), 64);
         let a = bus.node("a");
         let mut b = bus.node("b");
         for i in 0..10u8 {
             clock.advance(Duration::from_millis(1));
             let t = a.send(&frame(0x10 + i as u16, i)).unwrap();
-            assert_eq!(t, BusTime::from_nanos((i as u64 + 1) * 1_000_000));
+            assert_eq!(t, MonoTime::from_nanos((i as u64 + 1) * 1_000_000));
         }
         for i in 0..10u8 {
             let got = b.try_recv().unwrap();
             assert_eq!(got.frame, frame(0x10 + i as u16, i));
-            assert_eq!(got.t, BusTime::from_nanos((i as u64 + 1) * 1_000_000));
+            assert_eq!(got.t, MonoTime::from_nanos((i as u64 + 1) * 1_000_000));
         }
     }
 
     #[test]
     fn a_full_queue_drops_new_frames_for_that_node_only_and_counts_them() {
-        let bus = VirtualBus::with_options(BusClock::Monotonic, 4);
+        let bus = VirtualBus::with_options(RunClock::Monotonic, 4);
         let a = bus.node("a");
         let mut slow = bus.node("slow");
         let mut fast = bus.node("fast");

@@ -9,6 +9,8 @@
 //! It must not hold plant, codec or bus logic.
 
 use std::path::PathBuf;
+
+use hillsim::time::MonoTime;
 use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
@@ -16,7 +18,7 @@ use std::time::{Duration, Instant, SystemTime};
 use clap::Args;
 use tokio::sync::watch;
 
-use hillsim::bus::{BusTime, VirtualBus};
+use hillsim::bus::VirtualBus;
 use hillsim::config::{Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
 use hillsim::ecu::task::run_ecu;
@@ -134,9 +136,9 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     };
     let log_path = args.out.join("demo.log");
     let wall = if args.fast {
-        WallClock::new(BusTime::ZERO, SystemTime::now())
+        WallClock::new(MonoTime::ZERO, SystemTime::now())
     } else {
-        WallClock::new(BusTime::monotonic_now(), SystemTime::now())
+        WallClock::new(MonoTime::now(), SystemTime::now())
     };
     let log = match CandumpLog::create(&log_path, "vbus0", wall) {
         Ok(l) => l,

@@ -7,13 +7,15 @@
 //! plant, codec or bus logic.
 
 use std::path::PathBuf;
+
+use hillsim::time::MonoTime;
 use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, SystemTime};
 
 use clap::Args;
 
-use hillsim::bus::{socketcan_available, BusTime, SocketCanBus, SocketCanConfig};
+use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
 use hillsim::config::load_vehicle;
 use hillsim::node::bench::Bench;
 use hillsim::node::candump::{CandumpLog, WallClock};
@@ -130,7 +132,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
         Some(p) => match CandumpLog::create(
             p,
             &args.interface,
-            WallClock::new(BusTime::monotonic_now(), SystemTime::now()),
+            WallClock::new(MonoTime::now(), SystemTime::now()),
         ) {
             Ok(l) => Some(l),
             Err(e) => return refuse(format!("cannot write {}: {e}", p.display())),

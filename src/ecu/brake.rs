@@ -5,11 +5,13 @@
 //! frames: displacement from BodyMotion, wheel torque from the engine's frame and the
 //! drivetrain ratio it is configured with.
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
+use crate::bus::{Frame, TimestampedFrame};
+
 use crate::codec::Database;
 use crate::control::brake_law::{BrakeLaw, LawKind};
 use crate::plant::drivetrain::wheel_torque;
 use crate::plant::VehicleParams;
+use crate::time::MonoTime;
 
 use super::signals::{MessageIo, MissingSignal};
 use super::{Ecu, Schedule};
@@ -74,7 +76,7 @@ impl Ecu for BrakeEcu {
         }
     }
 
-    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame)) {
+    fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame)) {
         if !self.schedule.due(now) {
             return;
         }

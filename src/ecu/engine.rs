@@ -4,11 +4,13 @@
 //! Owns the stimulus side of a bench run. It must not know the plant's state: it plays its
 //! table from the time of its first poll.
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
+use crate::bus::{Frame, TimestampedFrame};
+
 use crate::codec::Database;
 use crate::config::{Table, TorqueKind};
 use crate::plant::drivetrain::transmission_torque;
 use crate::plant::VehicleParams;
+use crate::time::MonoTime;
 
 use super::signals::{MessageIo, MissingSignal};
 use super::{Ecu, Schedule};
@@ -23,7 +25,7 @@ pub struct EngineEcu {
     kind: TorqueKind,
     vehicle: VehicleParams,
     schedule: Schedule,
-    start: Option<BusTime>,
+    start: Option<MonoTime>,
     counter: u8,
 }
 
@@ -64,7 +66,7 @@ impl Ecu for EngineEcu {
 
     fn on_frame(&mut self, _frame: &TimestampedFrame) {}
 
-    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame)) {
+    fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame)) {
         let start = *self.start.get_or_insert(now);
         if !self.schedule.due(now) {
             return;

@@ -14,8 +14,10 @@ pub mod task;
 pub use brake::BrakeEcu;
 pub use engine::EngineEcu;
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
+use crate::bus::{Frame, TimestampedFrame};
+
 pub use crate::node::schedule::Schedule;
+use crate::time::MonoTime;
 
 /// A node on the bus that reacts to frames and sends its own on a schedule.
 pub trait Ecu {
@@ -24,5 +26,5 @@ pub trait Ecu {
     /// Takes a frame seen on the bus.
     fn on_frame(&mut self, frame: &TimestampedFrame);
     /// Called often (every plant tick in virtual time); sends what is due at `now`.
-    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame));
+    fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame));
 }

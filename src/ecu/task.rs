@@ -4,11 +4,13 @@
 //! Owns the ECU's I/O loop. It must not hold ECU logic (that is the [`Ecu`] itself).
 
 use std::future::Future;
+
+use crate::time::MonoTime;
 use std::time::Duration;
 
 use tokio::time::MissedTickBehavior;
 
-use crate::bus::{BusTime, CanRx, CanTx, Transport};
+use crate::bus::{CanRx, CanTx, Transport};
 
 use super::Ecu;
 
@@ -31,7 +33,7 @@ pub async fn run_ecu<E: Ecu + Send, T: Transport>(
                 None => break,
             },
             _ = poll.tick() => {
-                ecu.poll(BusTime::monotonic_now(), &mut |frame| {
+                ecu.poll(MonoTime::now(), &mut |frame| {
                     let _ = tx.send(&frame);
                 });
             }

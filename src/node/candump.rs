@@ -8,13 +8,15 @@
 //! whole line. It must not decide which frames to log.
 
 use std::fs::File;
+
+use crate::time::MonoTime;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use crate::bus::{BusTime, Frame};
+use crate::bus::Frame;
 
 /// Maps bus times onto wall-clock time for the log's timestamps.
 #[derive(Debug, Clone, Copy)]
@@ -25,7 +27,7 @@ pub struct WallClock {
 
 impl WallClock {
     /// For a bus whose clock reads `bus_now` at wall-clock time `wall_now`.
-    pub fn new(bus_now: BusTime, wall_now: SystemTime) -> Self {
+    pub fn new(bus_now: MonoTime, wall_now: SystemTime) -> Self {
         let wall = wall_now
             .duration_since(UNIX_EPOCH)
             .map_or(0, |d| d.as_nanos() as i128);
@@ -35,14 +37,14 @@ impl WallClock {
     }
 
     /// Wall-clock seconds and microseconds of a bus time.
-    pub fn of(&self, t: BusTime) -> (i128, u32) {
+    pub fn of(&self, t: MonoTime) -> (i128, u32) {
         let ns = (self.epoch_ns_at_zero + i128::from(t.as_nanos())).max(0);
         (ns / 1_000_000_000, ((ns % 1_000_000_000) / 1_000) as u32)
     }
 }
 
 /// One log line, newline included.
-pub fn line(clock: &WallClock, t: BusTime, iface: &str, frame: &Frame) -> String {
+pub fn line(clock: &WallClock, t: MonoTime, iface: &str, frame: &Frame) -> String {
     let (s, us) = clock.of(t);
     format!("({s}.{us:06}) {iface} {frame}\n")
 }
@@ -66,7 +68,7 @@ pub struct LogHandle {
 
 impl LogHandle {
     /// Logs a frame seen at bus time `t` (never waits).
-    pub fn frame(&self, t: BusTime, frame: &Frame) {
+    pub fn frame(&self, t: MonoTime, frame: &Frame) {
         let _ = self.tx.send(line(&self.clock, t, &self.iface, frame));
     }
 }
@@ -113,7 +115,7 @@ impl CandumpLog {
     }
 
     /// Logs a frame seen at bus time `t` (never waits).
-    pub fn frame(&self, t: BusTime, frame: &Frame) {
+    pub fn frame(&self, t: MonoTime, frame: &Frame) {
         if let Some(tx) = &self.tx {
             let _ = tx.send(line(&self.clock, t, &self.iface, frame));
         }
@@ -143,14 +145,14 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("x.log");
         let clock = WallClock::new(
-            BusTime::ZERO,
+            MonoTime::ZERO,
             UNIX_EPOCH + Duration::from_micros(1_700_000_000_123_456),
         );
         let log = CandumpLog::create(&path, "vcan0", clock).unwrap();
         let f = Frame::classic(CanId::standard(0x201).unwrap(), &[0xDE, 0xAD]).unwrap();
         let h = log.handle();
         for i in 0..1000u64 {
-            h.frame(BusTime::from_nanos(i * 1_000_000), &f);
+            h.frame(MonoTime::from_nanos(i * 1_000_000), &f);
         }
         drop(h);
         assert_eq!(log.finish().unwrap(), 1000);

@@ -6,8 +6,9 @@
 //! plant unless paused, and produce an [`OutputSnapshot`]. It must not touch frames, clocks or
 //! threads: it is handed the inputs and the time.
 
-use crate::bus::BusTime;
 use crate::plant::{EnergyLedger, Event, Outputs, ParamError, Plant, VehicleParams};
+
+use crate::time::MonoTime;
 
 use super::inputs::LatestInputs;
 use super::timeouts::{plant_inputs, InputTimeouts, TimeoutPolicy, TimeoutState};
@@ -87,7 +88,7 @@ impl PlantCore {
     }
 
     /// One tick of `dt` at bus time `now` with the latest inputs; returns the step's events.
-    pub fn tick(&mut self, latest: &LatestInputs, now: BusTime, dt: f64) -> &[Event] {
+    pub fn tick(&mut self, latest: &LatestInputs, now: MonoTime, dt: f64) -> &[Event] {
         self.ticks += 1;
         if latest.command_seq != self.command_seq {
             self.command_seq = latest.command_seq;

@@ -13,7 +13,9 @@
 
 use std::collections::VecDeque;
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
+use crate::time::MonoTime;
+
+use crate::bus::{Frame, TimestampedFrame};
 use crate::codec::{Database, EncodeMode, Message};
 use crate::testing::fault::{CorruptMode, Fault, FaultKind, Rate};
 use crate::testing::record::{Direction, FaultFiring};
@@ -71,9 +73,9 @@ impl std::fmt::Display for FaultError {
 pub struct FaultInjector {
     faults: Vec<Active>,
     rng: SplitMix64,
-    held_rx: VecDeque<(BusTime, TimestampedFrame)>,
-    held_tx: VecDeque<(BusTime, Frame)>,
-    origin: BusTime,
+    held_rx: VecDeque<(MonoTime, TimestampedFrame)>,
+    held_tx: VecDeque<(MonoTime, Frame)>,
+    origin: MonoTime,
 }
 
 impl FaultInjector {
@@ -127,12 +129,12 @@ impl FaultInjector {
             rng: SplitMix64::new(seed),
             held_rx: VecDeque::new(),
             held_tx: VecDeque::new(),
-            origin: BusTime::ZERO,
+            origin: MonoTime::ZERO,
         })
     }
 
     /// Fault windows count from `origin` (the start of the run; 0 in virtual time).
-    pub fn with_origin(mut self, origin: BusTime) -> Self {
+    pub fn with_origin(mut self, origin: MonoTime) -> Self {
         self.origin = origin;
         self
     }
@@ -146,7 +148,7 @@ impl FaultInjector {
     /// delay it is to be held for otherwise.
     fn apply(
         &mut self,
-        now: BusTime,
+        now: MonoTime,
         direction: Direction,
         mut frame: Frame,
     ) -> Option<(Frame, u64)> {
@@ -261,7 +263,7 @@ fn rewrite(m: &Message, frame: &Frame, change: impl FnOnce(&mut Vec<f64>)) -> Op
 impl PlantFrameFilter for FaultInjector {
     fn on_receive(
         &mut self,
-        now: BusTime,
+        now: MonoTime,
         frame: TimestampedFrame,
         out: &mut Vec<TimestampedFrame>,
     ) {
@@ -272,14 +274,14 @@ impl PlantFrameFilter for FaultInjector {
                     frame: f,
                 });
             } else {
-                let due = BusTime::from_nanos(now.as_nanos() + delay);
+                let due = MonoTime::from_nanos(now.as_nanos() + delay);
                 self.held_rx
                     .push_back((due, TimestampedFrame { t: due, frame: f }));
             }
         }
     }
 
-    fn release(&mut self, now: BusTime, out: &mut Vec<TimestampedFrame>) {
+    fn release(&mut self, now: MonoTime, out: &mut Vec<TimestampedFrame>) {
         self.held_rx.make_contiguous().sort_by_key(|(due, _)| *due);
         while self.held_rx.front().is_some_and(|(due, _)| *due <= now) {
             if let Some((_, f)) = self.held_rx.pop_front() {
@@ -288,17 +290,17 @@ impl PlantFrameFilter for FaultInjector {
         }
     }
 
-    fn on_send(&mut self, now: BusTime, frame: Frame) -> Option<Frame> {
+    fn on_send(&mut self, now: MonoTime, frame: Frame) -> Option<Frame> {
         let (f, delay) = self.apply(now, Direction::Tx, frame)?;
         if delay == 0 {
             return Some(f);
         }
         self.held_tx
-            .push_back((BusTime::from_nanos(now.as_nanos() + delay), f));
+            .push_back((MonoTime::from_nanos(now.as_nanos() + delay), f));
         None
     }
 
-    fn release_tx(&mut self, now: BusTime, out: &mut Vec<Frame>) {
+    fn release_tx(&mut self, now: MonoTime, out: &mut Vec<Frame>) {
         self.held_tx.make_contiguous().sort_by_key(|(due, _)| *due);
         while self.held_tx.front().is_some_and(|(due, _)| *due <= now) {
             if let Some((_, f)) = self.held_tx.pop_front() {

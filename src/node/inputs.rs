@@ -9,9 +9,11 @@
 
 use std::time::Duration;
 
+use crate::time::MonoTime;
+
 use serde::Serialize;
 
-use crate::bus::{BusTime, TimestampedFrame};
+use crate::bus::TimestampedFrame;
 use crate::codec::{Database, ResolvedBinding};
 use crate::ports::Port;
 
@@ -26,11 +28,11 @@ pub struct LatestInputs {
     /// Torque into the transmission `T_in` [N m].
     pub engine_torque: f64,
     /// Arrival of the last accepted engine-torque frame.
-    pub torque_at: Option<BusTime>,
+    pub torque_at: Option<MonoTime>,
     /// Rear brake pressure [bar].
     pub brake_pressure: f64,
     /// Arrival of the last accepted brake-pressure frame.
-    pub brake_at: Option<BusTime>,
+    pub brake_at: Option<MonoTime>,
     /// Number of PlantCommand frames accepted so far (a new one is a new command).
     pub command_seq: u64,
     /// The last command code (NONE=0, RESET=1, PAUSE=2, RESUME=3).
@@ -38,7 +40,7 @@ pub struct LatestInputs {
     /// The slope of the last command [deg], applied on RESET.
     pub slope_deg: Option<f64>,
     /// Arrival of the last accepted command.
-    pub command_at: Option<BusTime>,
+    pub command_at: Option<MonoTime>,
     /// A value was clamped to its DBC range in the last accepted frame of any input.
     pub clamped: bool,
 }
@@ -97,7 +99,7 @@ struct Tracker {
     length: usize,
     counter: Option<(Port, u64)>,
     last_counter: Option<u64>,
-    last_warned: Option<BusTime>,
+    last_warned: Option<MonoTime>,
     counts: MessageRxCounts,
 }
 

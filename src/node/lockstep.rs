@@ -8,11 +8,12 @@
 //! [`PlantCore`], [`RxSupervisor`] and the codec's bound messages to a [`VirtualBus`].
 
 use crate::bus::{
-    BusClock, BusTime, CanRx, CanTx, Frame, TimestampedFrame, VirtualBus, VirtualClock,
-    VirtualNode, DEFAULT_QUEUE_FRAMES,
+    CanRx, CanTx, Frame, TimestampedFrame, VirtualBus, VirtualNode, DEFAULT_QUEUE_FRAMES,
 };
+
 use crate::ecu::Ecu;
 use crate::plant::{EnergyLedger, Event, ParamError};
+use crate::time::{MonoTime, RunClock, VirtualClock};
 
 use super::bench::Bench;
 use super::candump::LogHandle;
@@ -35,7 +36,7 @@ pub struct LockstepConfig {
 /// What one tick shows a caller.
 pub struct TickView<'a> {
     /// Bus time at the start of the tick.
-    pub t: BusTime,
+    pub t: MonoTime,
     /// The plant's published values after the tick.
     pub snapshot: &'a OutputSnapshot,
     /// The inputs the plant used.
@@ -69,27 +70,32 @@ pub trait PlantFrameFilter {
     /// drop it, changed bytes to corrupt it); may also release frames held back earlier.
     fn on_receive(
         &mut self,
-        now: BusTime,
+        now: MonoTime,
         frame: TimestampedFrame,
         out: &mut Vec<TimestampedFrame>,
     );
     /// Frames held back that are due at `now`.
-    fn release(&mut self, now: BusTime, out: &mut Vec<TimestampedFrame>);
+    fn release(&mut self, now: MonoTime, out: &mut Vec<TimestampedFrame>);
     /// A frame the plant is about to send: `None` drops it (or holds it back).
-    fn on_send(&mut self, now: BusTime, frame: Frame) -> Option<Frame>;
+    fn on_send(&mut self, now: MonoTime, frame: Frame) -> Option<Frame>;
     /// Frames the plant sends that were held back and are due at `now`.
-    fn release_tx(&mut self, _now: BusTime, _out: &mut Vec<Frame>) {}
+    fn release_tx(&mut self, _now: MonoTime, _out: &mut Vec<Frame>) {}
 }
 
 /// Passes every frame unchanged.
 pub struct NoFaults;
 
 impl PlantFrameFilter for NoFaults {
-    fn on_receive(&mut self, _: BusTime, frame: TimestampedFrame, out: &mut Vec<TimestampedFrame>) {
+    fn on_receive(
+        &mut self,
+        _: MonoTime,
+        frame: TimestampedFrame,
+        out: &mut Vec<TimestampedFrame>,
+    ) {
         out.push(frame);
     }
-    fn release(&mut self, _: BusTime, _: &mut Vec<TimestampedFrame>) {}
-    fn on_send(&mut self, _: BusTime, frame: Frame) -> Option<Frame> {
+    fn release(&mut self, _: MonoTime, _: &mut Vec<TimestampedFrame>) {}
+    fn on_send(&mut self, _: MonoTime, frame: Frame) -> Option<Frame> {
         Some(frame)
     }
 }
@@ -104,7 +110,7 @@ pub fn run_lockstep(
     mut on_tick: impl FnMut(TickView),
 ) -> Result<LockstepReport, ParamError> {
     let clock = VirtualClock::new();
-    let bus = VirtualBus::with_options(BusClock::Virtual(clock.clone()), DEFAULT_QUEUE_FRAMES);
+    let bus = VirtualBus::with_options(RunClock::Virtual(clock.clone()), DEFAULT_QUEUE_FRAMES);
     let mut plant_node = bus.node("plant");
     let mut ecu_nodes: Vec<VirtualNode> = ecus.iter().map(|e| bus.node(e.name())).collect();
     let mut tap = bus.node("log");
@@ -126,7 +132,7 @@ pub fn run_lockstep(
     let ticks = (cfg.duration_s / cfg.dt_s).round() as u64;
     let mut data = [0u8; 64];
     for k in 0..ticks {
-        let now = clock.advance_to(BusTime::from_nanos(k * dt_ns));
+        let now = clock.advance_to(MonoTime::from_nanos(k * dt_ns));
         for (ecu, node) in ecus.iter_mut().zip(ecu_nodes.iter_mut()) {
             while let Some(f) = node.try_recv() {
                 ecu.on_frame(&f);

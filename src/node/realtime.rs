@@ -9,16 +9,18 @@
 //! inputs and outputs cross in latest-value mailboxes. It must not hold physics or codec logic.
 
 use std::future::Future;
+
+use crate::time::MonoTime;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
 use tokio::sync::watch;
 
-use crate::bus::{BusCounters, BusTime, CanRx, CanTx, Transport};
+use crate::bus::{BusCounters, CanRx, CanTx, Transport};
 use crate::rt::{
-    mailbox, LoopConfig, LoopReport, MonoTime, PeriodicMessage, Physics, RealTimeLoop, Snapshot,
-    TxReport, TxScheduler,
+    mailbox, LoopConfig, LoopReport, PeriodicMessage, Physics, RealTimeLoop, Snapshot, TxReport,
+    TxScheduler,
 };
 
 use super::bench::Bench;
@@ -80,9 +82,9 @@ impl Physics for HilPhysics {
     type Output = OutputSnapshot;
 
     fn step(&mut self, input: &LatestInputs, dt: f64) {
-        // Frames carry CLOCK_MONOTONIC receive times (`crate::bus::time`): the timeouts are
+        // Frames carry CLOCK_MONOTONIC receive times (`crate::time`): the timeouts are
         // judged on the same clock.
-        self.core.tick(input, BusTime::monotonic_now(), dt);
+        self.core.tick(input, MonoTime::now(), dt);
     }
 
     fn output(&self) -> OutputSnapshot {
@@ -126,7 +128,7 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
     stop: impl Future<Output = ()>,
 ) -> Result<NodeOutcome, String> {
     let (tx, mut rx) = transport.split();
-    let start = BusTime::monotonic_now();
+    let start = MonoTime::now();
     let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, start);
     let core =
         PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy).map_err(|e| e.to_string())?;
@@ -175,18 +177,18 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
                         l.frame(f.t, &f.frame);
                     }
                     if let Ok(mut flt) = rx_filter.lock() {
-                        flt.on_receive(BusTime::monotonic_now(), f, &mut handed);
+                        flt.on_receive(MonoTime::now(), f, &mut handed);
                     }
                 }
                 _ = release.tick() => {
                     if let Ok(mut flt) = rx_filter.lock() {
-                        flt.release(BusTime::monotonic_now(), &mut handed);
+                        flt.release(MonoTime::now(), &mut handed);
                     }
                 }
             }
             for f in &handed {
                 if sup.on_frame(f) == RxOutcome::Accepted {
-                    input_w.publish_at(*sup.latest(), MonoTime(f.t.as_nanos()));
+                    input_w.publish_at(*sup.latest(), MonoTime::from_nanos(f.t.as_nanos()));
                 }
             }
             if !handed.is_empty() {

@@ -8,9 +8,10 @@
 //! which no policy called safe may do. It must not decode frames.
 
 use clap::ValueEnum;
+
+use crate::time::MonoTime;
 use serde::Serialize;
 
-use crate::bus::BusTime;
 use crate::codec::{Database, ResolvedBinding};
 use crate::plant::{Drive, Inputs};
 use crate::ports::Port;
@@ -47,13 +48,13 @@ pub struct TimeoutState {
 pub struct InputTimeouts {
     torque_ns: u64,
     brake_ns: u64,
-    start: BusTime,
+    start: MonoTime,
 }
 
 impl InputTimeouts {
     /// Timeouts of `cycles` cycle times of the messages carrying the torque and the brake
     /// pressure, counted from `start` until the first frame arrives.
-    pub fn new(db: &Database, binding: &ResolvedBinding, cycles: f64, start: BusTime) -> Self {
+    pub fn new(db: &Database, binding: &ResolvedBinding, cycles: f64, start: MonoTime) -> Self {
         let of = |port: Port| {
             let cycle_ms = binding
                 .handle(port)
@@ -74,8 +75,8 @@ impl InputTimeouts {
     }
 
     /// Which inputs are silent at `now`.
-    pub fn state(&self, latest: &LatestInputs, now: BusTime) -> TimeoutState {
-        let silent = |last: Option<BusTime>, limit: u64| {
+    pub fn state(&self, latest: &LatestInputs, now: MonoTime) -> TimeoutState {
+        let silent = |last: Option<MonoTime>, limit: u64| {
             let since = last.unwrap_or(self.start);
             now.as_nanos().saturating_sub(since.as_nanos()) > limit
         };

@@ -15,7 +15,7 @@
 //! sequence number, so the physics thread can measure "frame arrived -> tick that applies it"
 //! and see how many values it never saw.
 
-use super::clock::MonoTime;
+use crate::time::MonoTime;
 
 /// A value with the time it arrived and its sequence number (1 for the first published).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,7 +32,7 @@ pub struct Stamped<T> {
 pub fn mailbox<T: Copy + Send>(initial: T) -> (MailboxWriter<T>, MailboxReader<T>) {
     let (input, output) = triple_buffer::triple_buffer(&Stamped {
         value: initial,
-        arrival: MonoTime(0),
+        arrival: MonoTime::ZERO,
         seq: 0,
     });
     (

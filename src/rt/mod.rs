@@ -64,7 +64,6 @@
 //! # let _ = latest;
 //! ```
 
-pub mod clock;
 pub mod histogram;
 pub mod mailbox;
 pub mod physics;
@@ -74,7 +73,6 @@ pub mod schedule;
 pub mod transmit;
 pub mod virtual_time;
 
-pub use clock::{Clock, MonoTime, MonotonicClock, VirtualClock};
 pub use histogram::{LatencyHistogram, Percentiles};
 pub use mailbox::{mailbox, MailboxReader, MailboxWriter, Polled, Stamped};
 pub use physics::{Command, Physics, PlantInputs, PlantPhysics, PlantReport};

@@ -9,11 +9,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::JoinHandle;
 
-use super::clock::MonotonicClock;
 use super::mailbox::{MailboxReader, MailboxWriter};
 use super::physics::Physics;
 use super::priority::{request_realtime, RtError};
 use super::schedule::{LoopConfig, LoopReport, Snapshot, TickLoop};
+use crate::time::MonotonicClock;
 
 /// Starts the physics thread.
 pub struct RealTimeLoop;

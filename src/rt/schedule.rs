@@ -9,11 +9,11 @@
 
 use std::time::Duration;
 
-use super::clock::{duration_ns, Clock, MonoTime};
 use super::histogram::{LatencyHistogram, Percentiles};
 use super::mailbox::{MailboxReader, MailboxWriter};
 use super::physics::Physics;
 use super::priority::RtError;
+use crate::time::{duration_ns, Clock, MonoTime};
 
 /// How the loop ticks.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,7 +84,7 @@ impl<O: Copy> Snapshot<O> {
             steps: 0,
             late_ticks: 0,
             skipped_ticks: 0,
-            deadline: MonoTime(0),
+            deadline: MonoTime::ZERO,
         }
     }
 }

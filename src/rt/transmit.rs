@@ -27,8 +27,8 @@ use std::os::fd::{AsFd, AsRawFd, RawFd};
 use tokio::io::unix::AsyncFd;
 use tokio::io::Interest;
 
-use super::clock::{duration_ns, Clock, MonoTime, MonotonicClock};
 use super::histogram::LatencyHistogram;
+use crate::time::{duration_ns, Clock, MonoTime, MonotonicClock};
 
 /// A one-shot absolute timer on `CLOCK_MONOTONIC` for tokio, with nanosecond resolution.
 pub struct PreciseTimer {
@@ -240,7 +240,7 @@ pub struct TxScheduler {
 impl TxScheduler {
     /// A scheduler for `messages`; refuses a zero cycle time, naming the message.
     pub fn new(messages: Vec<PeriodicMessage>) -> Result<Self, TxError> {
-        TxPlan::new(messages.clone(), MonoTime(0))?;
+        TxPlan::new(messages.clone(), MonoTime::ZERO)?;
         Ok(TxScheduler { messages })
     }
 

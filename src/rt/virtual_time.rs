@@ -8,10 +8,10 @@
 
 use std::time::Duration;
 
-use super::clock::{Clock, MonoTime, VirtualClock};
 use super::mailbox::{MailboxReader, MailboxWriter};
 use super::physics::Physics;
 use super::schedule::{LoopConfig, LoopReport, Snapshot, TickLoop};
+use crate::time::{MonoTime, VirtualClock};
 
 /// A tick loop in virtual time.
 pub struct VirtualLoop<P: Physics> {

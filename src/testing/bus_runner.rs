@@ -8,12 +8,14 @@
 //! judge: `crate::testing::evaluate` does.
 
 use std::process::{Child, Command, Stdio};
+
+use crate::time::MonoTime;
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
 use tokio::sync::watch;
 
-use crate::bus::{BusTime, CanRx, SocketCanBus, SocketCanConfig};
+use crate::bus::{CanRx, SocketCanBus, SocketCanConfig};
 use crate::ecu::task::run_ecu;
 use crate::plant::Plant;
 use crate::sim::Sample;
@@ -109,7 +111,7 @@ pub fn record_bus(
         let plant_bus = open(iface)?;
         let engine_bus = open(iface)?;
         let mut monitor = open(iface)?;
-        let start = BusTime::monotonic_now();
+        let start = MonoTime::now();
         let injector = FaultInjector::new(&bench.db, &ts.faults, ts.seed)
             .map_err(|e| format!("{where_}: {e}"))?
             .with_origin(start);

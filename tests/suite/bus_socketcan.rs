@@ -9,12 +9,14 @@
 //! `$HILLSIM_VCAN_IF` (default vcan0). The tests run one at a time (they share the interface).
 
 use std::io::{BufRead, BufReader};
+
+use hillsim::time::MonoTime;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
 use hillsim::bus::{
-    socketcan_available, BusError, BusTime, CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus,
+    socketcan_available, BusError, CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus,
     SocketCanConfig, TimestampedFrame, Transport,
 };
 
@@ -213,7 +215,7 @@ async fn frames_sent_reach_candump_exactly() {
         Frame::classic(CanId::extended(0x42).unwrap(), &[]).unwrap(),
         Frame::remote(sid(0x321), 4).unwrap(),
     ];
-    let before = BusTime::monotonic_now();
+    let before = MonoTime::now();
     for f in &frames {
         let t = tx.send(f).unwrap();
         assert!(t >= before);
@@ -245,13 +247,13 @@ async fn frames_from_cansend_arrive_with_kernel_timestamps() {
         "010#R3",
         "00000010#11.22",
     ];
-    let mut last = BusTime::ZERO;
+    let mut last = MonoTime::ZERO;
     for text in texts {
-        let sent_after = BusTime::monotonic_now();
+        let sent_after = MonoTime::now();
         cansend(text);
         let got = recv_within(&mut bus, Duration::from_secs(5)).await;
         assert_eq!(got.frame, text.parse::<Frame>().unwrap());
-        let now = BusTime::monotonic_now();
+        let now = MonoTime::now();
         assert!(got.t >= sent_after, "stamped before it was sent: {got:?}");
         assert!(got.t <= now && got.t >= last, "{got:?}");
         last = got.t;

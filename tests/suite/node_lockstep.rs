@@ -4,7 +4,9 @@
 
 use std::path::Path;
 
-use hillsim::bus::{BusTime, CanId, Frame, TimestampedFrame};
+use hillsim::time::MonoTime;
+
+use hillsim::bus::{CanId, Frame, TimestampedFrame};
 use hillsim::config::{load_scenario, Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
 use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
@@ -115,7 +117,7 @@ fn malformed_frames_are_counted_and_dropped() {
     let bench = Bench::builtin(VehicleParams::default());
     let mut rx = RxSupervisor::new(&bench.db, &bench.binding);
     let at = |ms: u64, frame: Frame| TimestampedFrame {
-        t: BusTime::from_nanos(ms * 1_000_000),
+        t: MonoTime::from_nanos(ms * 1_000_000),
         frame,
     };
     let id = |raw: u16| CanId::standard(raw).unwrap();

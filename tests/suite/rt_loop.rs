@@ -4,13 +4,14 @@
 //! `scripts/bench-timing.sh`.
 
 use std::sync::atomic::AtomicBool;
+
+use hillsim::time::{MonoTime, MonotonicClock};
 use std::sync::Arc;
 use std::time::Duration;
 
 use hillsim::plant::{Drive, Plant, VehicleParams};
 use hillsim::rt::{
-    mailbox, LoopConfig, MonoTime, MonotonicClock, Physics, PlantInputs, PlantPhysics,
-    RealTimeLoop, Snapshot, TickLoop,
+    mailbox, LoopConfig, Physics, PlantInputs, PlantPhysics, RealTimeLoop, Snapshot, TickLoop,
 };
 
 /// Records the time of each step into storage allocated up front.

@@ -2,9 +2,11 @@
 //! numbers and freshness as documented.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+
+use hillsim::time::MonoTime;
 use std::sync::Arc;
 
-use hillsim::rt::{mailbox, MonoTime};
+use hillsim::rt::mailbox;
 
 /// A value whose fields must agree: every field is derived from `n`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,7 +42,7 @@ fn concurrent_writer_and_reader_never_see_a_torn_value() {
     let writer_done = Arc::clone(&done);
     let writer = std::thread::spawn(move || {
         for n in 1..=N {
-            tx.publish_at(Agreeing::of(n), MonoTime(n));
+            tx.publish_at(Agreeing::of(n), MonoTime::from_nanos(n));
         }
         writer_done.store(true, Ordering::Release);
     });
@@ -55,7 +57,7 @@ fn concurrent_writer_and_reader_never_see_a_torn_value() {
         assert_eq!(v.seq, v.value.n, "sequence number and value disagree");
         assert_eq!(
             v.arrival,
-            MonoTime(v.value.n),
+            MonoTime::from_nanos(v.value.n),
             "arrival stamp travels with its value"
         );
         assert!(
@@ -92,12 +94,12 @@ fn poll_reports_freshness_and_values_overwritten() {
     let (mut tx, mut rx) = mailbox(7u32);
     let p = rx.poll();
     assert_eq!((p.latest.value, p.latest.seq, p.fresh), (7, 0, false));
-    tx.publish_at(1, MonoTime(10));
-    tx.publish_at(2, MonoTime(20));
-    tx.publish_at(3, MonoTime(30));
+    tx.publish_at(1, MonoTime::from_nanos(10));
+    tx.publish_at(2, MonoTime::from_nanos(20));
+    tx.publish_at(3, MonoTime::from_nanos(30));
     let p = rx.poll();
     assert_eq!((p.latest.value, p.latest.seq, p.fresh), (3, 3, true));
-    assert_eq!(p.latest.arrival, MonoTime(30));
+    assert_eq!(p.latest.arrival, MonoTime::from_nanos(30));
     assert_eq!(p.overwritten, 2);
     let p = rx.poll();
     assert_eq!((p.latest.value, p.fresh, p.overwritten), (3, false, 0));

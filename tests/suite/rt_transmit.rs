@@ -4,7 +4,9 @@
 
 use std::time::Duration;
 
-use hillsim::rt::{MonoTime, PeriodicMessage, PreciseTimer, TxError, TxScheduler};
+use hillsim::time::{MonoTime, VirtualClock};
+
+use hillsim::rt::{PeriodicMessage, PreciseTimer, TxError, TxScheduler};
 
 fn msg(name: &str, period_ms: u64, offset_ms: u64) -> PeriodicMessage {
     PeriodicMessage {
@@ -157,16 +159,16 @@ fn precise_timer_wakes_at_or_after_the_instant() {
             assert!(woke >= t, "woke {} ns early", t.saturating_since(woke));
         }
         // An instant in the past returns at once.
-        let past = MonoTime(MonoTime::now().as_nanos() - 1_000_000);
+        let past = MonoTime::from_nanos(MonoTime::now().as_nanos() - 1_000_000);
         timer.sleep_until(past).await.unwrap();
     });
 }
 
 #[test]
 fn the_plan_in_virtual_time_fires_on_the_grid_with_zero_error() {
-    use hillsim::rt::{TxPlan, VirtualClock};
+    use hillsim::rt::TxPlan;
     let clock = VirtualClock::default();
-    let mut plan = TxPlan::new(vec![msg("A", 10, 0), msg("B", 20, 5)], MonoTime(0)).unwrap();
+    let mut plan = TxPlan::new(vec![msg("A", 10, 0), msg("B", 20, 5)], MonoTime::ZERO).unwrap();
     let mut sent: Vec<(usize, u64)> = Vec::new();
     // Lock-step at 1 ms for 100 ms, with a 35 ms stall at 50 ms.
     let mut t = 0u64;

@@ -3,10 +3,11 @@
 
 use std::time::Duration;
 
+use hillsim::time::{MonoTime, VirtualClock};
+
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
 use hillsim::rt::{
-    mailbox, Command, LoopConfig, MonoTime, Physics, PlantInputs, PlantPhysics, Snapshot,
-    VirtualClock, VirtualLoop,
+    mailbox, Command, LoopConfig, Physics, PlantInputs, PlantPhysics, Snapshot, VirtualLoop,
 };
 
 const MS: u64 = 1_000_000;
@@ -85,7 +86,7 @@ fn a_short_stall_is_caught_up_back_to_back() {
         p.max_ns
     );
     // Back on the grid: the clock stands at the last deadline.
-    assert_eq!(vl.now(), MonoTime(30 * MS));
+    assert_eq!(vl.now(), MonoTime::from_nanos(30 * MS));
 }
 
 #[test]
@@ -110,7 +111,7 @@ fn a_long_stall_skips_all_but_max_catch_up_ticks_and_reports_the_lag() {
         p.max_ns
     );
     // The deadline grid is unchanged: the last tick is at start + 100 ms exactly.
-    assert_eq!(vl.now(), MonoTime(100 * MS));
+    assert_eq!(vl.now(), MonoTime::from_nanos(100 * MS));
     let text = r.to_string();
     assert!(
         text.contains("85 at 1ms: 9 late, 10 caught up, 15 skipped (plant 0.015 s behind"),
