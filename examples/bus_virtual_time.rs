@@ -9,15 +9,16 @@ use std::time::Duration;
 
 use hillsim::time::{RunClock, VirtualClock};
 
-use hillsim::bus::{CanId, CanRx, CanTx, Frame, VirtualBus};
+use hillsim::bus::{CanRx, CanTx, Frame, VirtualBus};
+use hillsim::codec::CanId;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let clock = VirtualClock::new();
     let bus = VirtualBus::with_options(RunClock::Virtual(clock.clone()), 1024);
     let engine = bus.node("engine");
     let mut plant = bus.node("plant");
-    let torque_id = CanId::standard(0x100)?;
-    let speed_id = CanId::standard(0x200)?;
+    let torque_id = CanId::standard(0x100);
+    let speed_id = CanId::standard(0x200);
 
     let tick = Duration::from_millis(1);
     for step in 1..=100u64 {

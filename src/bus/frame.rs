@@ -14,6 +14,8 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::codec::CanId;
+
 /// Largest payload of a CAN FD frame.
 pub const MAX_FD_LEN: usize = 64;
 /// Largest payload of a classic CAN frame.
@@ -44,64 +46,23 @@ pub enum FrameError {
     Parse { text: String, reason: &'static str },
 }
 
-/// A CAN identifier: 11-bit standard or 29-bit extended. Always in range.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct CanId {
-    raw: u32,
-    extended: bool,
-}
-
-impl CanId {
-    /// An 11-bit standard identifier (0..=0x7FF).
-    pub const fn standard(id: u16) -> Result<Self, FrameError> {
-        if id as u32 > MAX_STANDARD_ID {
-            return Err(FrameError::IdOutOfRange {
-                id: id as u32,
-                extended: false,
-                max: MAX_STANDARD_ID,
-            });
-        }
-        Ok(Self {
-            raw: id as u32,
-            extended: false,
-        })
+/// The identifier `id` if it is in range for its kind (standard 0..=0x7FF, extended
+/// 0..=0x1FFFFFFF). Every frame's identifier passed this check: the type is the codec's
+/// [`CanId`], the one identifier type of hillsim; the range is the bus's rule.
+pub const fn check_id(id: CanId) -> Result<CanId, FrameError> {
+    let max = if id.extended {
+        MAX_EXTENDED_ID
+    } else {
+        MAX_STANDARD_ID
+    };
+    if id.id > max {
+        return Err(FrameError::IdOutOfRange {
+            id: id.id,
+            extended: id.extended,
+            max,
+        });
     }
-
-    /// A 29-bit extended identifier (0..=0x1FFFFFFF), also when the value is 0x7FF or less.
-    pub const fn extended(id: u32) -> Result<Self, FrameError> {
-        if id > MAX_EXTENDED_ID {
-            return Err(FrameError::IdOutOfRange {
-                id,
-                extended: true,
-                max: MAX_EXTENDED_ID,
-            });
-        }
-        Ok(Self {
-            raw: id,
-            extended: true,
-        })
-    }
-
-    /// The identifier's numeric value, without any flag bits.
-    pub const fn raw(self) -> u32 {
-        self.raw
-    }
-
-    /// Whether this is a 29-bit extended identifier.
-    pub const fn is_extended(self) -> bool {
-        self.extended
-    }
-}
-
-impl fmt::Display for CanId {
-    /// can-utils style: three hex digits for standard, eight for extended.
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.extended {
-            write!(f, "{:08X}", self.raw)
-        } else {
-            write!(f, "{:03X}", self.raw)
-        }
-    }
+    Ok(id)
 }
 
 /// What sort of frame this is.
@@ -142,7 +103,17 @@ impl Frame {
                 kind: "classic CAN",
             });
         }
-        Ok(Self::with_payload(id, FrameKind::Classic, data))
+        Ok(Self::with_payload(check_id(id)?, FrameKind::Classic, data))
+    }
+
+    /// A data frame: CAN FD (with bit-rate switch) when `fd`, classic otherwise. This is how a
+    /// DBC message's frame is built from its identifier, its FD flag and its encoded bytes.
+    pub fn new(id: CanId, data: &[u8], fd: bool) -> Result<Self, FrameError> {
+        if fd {
+            Self::fd(id, data, true)
+        } else {
+            Self::classic(id, data)
+        }
     }
 
     /// A classic remote (RTR) frame requesting `len` (0..=8) bytes.
@@ -154,7 +125,7 @@ impl Frame {
                 kind: "remote",
             });
         }
-        let mut frame = Self::with_payload(id, FrameKind::Remote, &[]);
+        let mut frame = Self::with_payload(check_id(id)?, FrameKind::Remote, &[]);
         frame.len = len;
         Ok(frame)
     }
@@ -177,7 +148,11 @@ impl Frame {
         if !is_fd_len(data.len()) {
             return Err(FrameError::InvalidFdLength(data.len()));
         }
-        Ok(Self::with_payload(id, FrameKind::Fd { brs, esi }, data))
+        Ok(Self::with_payload(
+            check_id(id)?,
+            FrameKind::Fd { brs, esi },
+            data,
+        ))
     }
 
     fn with_payload(id: CanId, kind: FrameKind, payload: &[u8]) -> Self {
@@ -276,12 +251,12 @@ impl FromStr for Frame {
         let id_value =
             u32::from_str_radix(id_text, 16).map_err(|_| fail("identifier is not hex"))?;
         let id = match id_text.len() {
-            3 => CanId::standard(id_value as u16)?,
+            3 => check_id(CanId::standard(id_value))?,
             8 => {
                 if id_value & 0x2000_0000 != 0 {
                     return Err(fail("error frames are not data frames"));
                 }
-                CanId::extended(id_value)?
+                check_id(CanId::extended(id_value))?
             }
             _ => {
                 return Err(fail(
@@ -337,21 +312,27 @@ impl FromStr for Frame {
 mod tests {
     use super::*;
 
-    fn sid(id: u16) -> CanId {
-        CanId::standard(id).unwrap()
+    fn sid(id: u32) -> CanId {
+        CanId::standard(id)
     }
 
     #[test]
     fn identifiers_are_range_checked() {
-        assert!(CanId::standard(0x7FF).is_ok());
+        assert!(check_id(sid(0x7FF)).is_ok());
         assert!(matches!(
-            CanId::standard(0x800),
+            check_id(sid(0x800)),
             Err(FrameError::IdOutOfRange { id: 0x800, .. })
         ));
-        assert!(CanId::extended(0x1FFF_FFFF).is_ok());
-        assert!(CanId::extended(0x2000_0000).is_err());
-        let low_ext = CanId::extended(0x123).unwrap();
-        assert!(low_ext.is_extended());
+        assert!(matches!(
+            Frame::classic(sid(0x800), &[]),
+            Err(FrameError::IdOutOfRange { id: 0x800, .. })
+        ));
+        assert!(check_id(CanId::extended(0x1FFF_FFFF)).is_ok());
+        assert!(check_id(CanId::extended(0x2000_0000)).is_err());
+        assert!(Frame::fd(CanId::extended(0x2000_0000), &[], false).is_err());
+        assert!(Frame::remote(CanId::extended(0x2000_0000), 0).is_err());
+        let low_ext = CanId::extended(0x123);
+        assert!(low_ext.extended);
         assert_ne!(low_ext, sid(0x123));
     }
 
@@ -387,7 +368,7 @@ mod tests {
                 "123#DEADBEEF",
             ),
             (
-                Frame::classic(CanId::extended(0x1ABC).unwrap(), &[0]).unwrap(),
+                Frame::classic(CanId::extended(0x1ABC), &[0]).unwrap(),
                 "00001ABC#00",
             ),
             (Frame::classic(sid(0x7FF), &[]).unwrap(), "7FF#"),
@@ -428,7 +409,7 @@ mod tests {
     #[test]
     fn full_fd_frame_round_trips() {
         let data: Vec<u8> = (0..64).collect();
-        let f = Frame::fd(CanId::extended(0x18FF_0001).unwrap(), &data, false).unwrap();
+        let f = Frame::fd(CanId::extended(0x18FF_0001), &data, false).unwrap();
         assert_eq!(f.data(), &data[..]);
         assert_eq!(f.to_string().parse::<Frame>().unwrap(), f);
     }

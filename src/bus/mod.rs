@@ -16,8 +16,10 @@
 //! sockets, classic or FD, with a supervisor that survives the interface going down or away,
 //! bus-off and ENOBUFS) and [`VirtualBus`] (in process, vcan-like delivery).
 //!
-//! This module owns frames, bus time and delivery. It must not know signals, DBC files or the
-//! physics: frames go in and out as bytes, and nothing here ever blocks a caller's thread.
+//! This module owns frames and delivery. Time is `crate::time`'s [`MonoTime`]; identifiers are
+//! the one identifier type, `crate::codec::CanId`, range-checked for the bus when a frame is
+//! built ([`check_id`]). It must not know signals, DBC files or the physics: frames go in and
+//! out as bytes, and nothing here ever blocks a caller's thread.
 
 mod error;
 mod frame;
@@ -30,7 +32,7 @@ use std::future::Future;
 use crate::time::MonoTime;
 
 pub use error::BusError;
-pub use frame::{is_fd_len, CanId, Frame, FrameError, FrameKind, MAX_CLASSIC_LEN, MAX_FD_LEN};
+pub use frame::{check_id, is_fd_len, Frame, FrameError, FrameKind, MAX_CLASSIC_LEN, MAX_FD_LEN};
 pub use socketcan_bus::{
     socketcan_available, SocketCanBus, SocketCanConfig, SocketCanInfo, SocketCanRx, SocketCanTx,
     DEFAULT_RX_BUFFER_BYTES, DEFAULT_RX_QUEUE_FRAMES,

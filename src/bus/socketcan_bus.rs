@@ -51,9 +51,9 @@ use tokio::sync::{mpsc, Notify};
 
 use super::stats::Stats;
 use super::{
-    BusCounters, BusError, CanId, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState,
-    TimestampedFrame,
+    BusCounters, BusError, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState, TimestampedFrame,
 };
+use crate::codec::CanId;
 use crate::time::MonoTime;
 
 /// Default requested receive buffer (`SO_RCVBUF`); see the module doc for the reasoning.
@@ -477,18 +477,18 @@ fn get_socket_option<T: Copy>(
 }
 
 fn id_word(id: CanId) -> u32 {
-    if id.is_extended() {
-        id.raw() | libc::CAN_EFF_FLAG
+    if id.extended {
+        id.id | libc::CAN_EFF_FLAG
     } else {
-        id.raw()
+        id.id
     }
 }
 
 fn id_from_word(word: u32) -> CanId {
     if word & libc::CAN_EFF_FLAG != 0 {
-        CanId::extended(word & libc::CAN_EFF_MASK).expect("masked to 29 bits")
+        CanId::extended(word & libc::CAN_EFF_MASK)
     } else {
-        CanId::standard((word & libc::CAN_SFF_MASK) as u16).expect("masked to 11 bits")
+        CanId::standard(word & libc::CAN_SFF_MASK)
     }
 }
 
@@ -673,16 +673,16 @@ fn on_error_frame(shared: &Shared, bits: u32) {
 mod tests {
     use super::*;
 
-    fn sid(id: u16) -> CanId {
-        CanId::standard(id).unwrap()
+    fn sid(id: u32) -> CanId {
+        CanId::standard(id)
     }
 
     #[test]
     fn kernel_frame_conversion_round_trips() {
         let frames = [
             Frame::classic(sid(0x123), &[1, 2, 3]).unwrap(),
-            Frame::classic(CanId::extended(0x1234_5678).unwrap(), &[0xFF; 8]).unwrap(),
-            Frame::classic(CanId::extended(0x5).unwrap(), &[]).unwrap(),
+            Frame::classic(CanId::extended(0x1234_5678), &[0xFF; 8]).unwrap(),
+            Frame::classic(CanId::extended(0x5), &[]).unwrap(),
             Frame::remote(sid(0x7FF), 6).unwrap(),
         ];
         for f in frames {
@@ -692,8 +692,7 @@ mod tests {
             let back: &libc::can_frame = through.as_ref();
             assert_eq!(from_raw_classic(back), f);
         }
-        let fd = Frame::fd_with_flags(CanId::extended(0x18DA_00F1).unwrap(), &[7; 48], true, true)
-            .unwrap();
+        let fd = Frame::fd_with_flags(CanId::extended(0x18DA_00F1), &[7; 48], true, true).unwrap();
         assert_eq!(from_raw_fd(&to_raw_fd(&fd)), fd);
         let through = CanFdFrame::from(to_raw_fd(&fd));
         assert_eq!(from_raw_fd(through.as_ref()), fd);
@@ -701,7 +700,7 @@ mod tests {
 
     #[test]
     fn kernel_flags_are_set() {
-        let raw = to_raw_classic(&Frame::remote(CanId::extended(0x10).unwrap(), 2).unwrap());
+        let raw = to_raw_classic(&Frame::remote(CanId::extended(0x10), 2).unwrap());
         assert_eq!(raw.can_id, 0x10 | libc::CAN_EFF_FLAG | libc::CAN_RTR_FLAG);
         assert_eq!(raw.can_dlc, 2);
         let raw = to_raw_fd(&Frame::fd(sid(0x10), &[0; 12], true).unwrap());

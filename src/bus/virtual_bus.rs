@@ -255,11 +255,12 @@ mod tests {
     use std::time::Duration;
 
     use super::*;
-    use crate::bus::{CanId, Transport};
+    use crate::bus::Transport;
+    use crate::codec::CanId;
     use crate::time::{RunClock, VirtualClock};
 
-    fn frame(id: u16, byte: u8) -> Frame {
-        Frame::classic(CanId::standard(id).unwrap(), &[byte]).unwrap()
+    fn frame(id: u32, byte: u8) -> Frame {
+        Frame::classic(CanId::standard(id), &[byte]).unwrap()
     }
 
     #[test]
@@ -287,12 +288,12 @@ mod tests {
         let mut b = bus.node("b");
         for i in 0..10u8 {
             clock.advance(Duration::from_millis(1));
-            let t = a.send(&frame(0x10 + i as u16, i)).unwrap();
+            let t = a.send(&frame(0x10 + u32::from(i), i)).unwrap();
             assert_eq!(t, MonoTime::from_nanos((i as u64 + 1) * 1_000_000));
         }
         for i in 0..10u8 {
             let got = b.try_recv().unwrap();
-            assert_eq!(got.frame, frame(0x10 + i as u16, i));
+            assert_eq!(got.frame, frame(0x10 + u32::from(i), i));
             assert_eq!(got.t, MonoTime::from_nanos((i as u64 + 1) * 1_000_000));
         }
     }
@@ -382,7 +383,7 @@ mod tests {
         let ecu = tokio::spawn(async move {
             for _ in 0..1000 {
                 let got = ecu_rx.recv().await.unwrap();
-                let id = CanId::standard(got.frame.id().raw() as u16 + 1).unwrap();
+                let id = CanId::standard(got.frame.id().id + 1);
                 ecu_tx
                     .send(&Frame::classic(id, got.frame.data()).unwrap())
                     .unwrap();
@@ -394,7 +395,7 @@ mod tests {
                 .await
                 .expect("no reply within 5 s")
                 .unwrap();
-            assert_eq!(reply.frame.id().raw(), 0x201);
+            assert_eq!(reply.frame.id().id, 0x201);
             assert_eq!(reply.frame.data(), &[(i % 256) as u8]);
             assert!(reply.t >= sent_at);
         }

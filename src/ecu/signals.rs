@@ -7,7 +7,6 @@ use std::fmt;
 
 use crate::bus::Frame;
 use crate::codec::{Database, EncodeMode, Message};
-use crate::node::ids;
 
 /// A message and the indices of the signals an ECU uses in it.
 #[derive(Debug, Clone)]
@@ -49,7 +48,7 @@ impl MessageIo {
 
     /// True when `frame` is this message.
     pub fn matches(&self, frame: &Frame) -> bool {
-        ids::to_codec(frame.id()) == self.message.id
+        frame.id() == self.message.id
     }
 
     /// A frame with the resolved signals set to `values` (in the order given at construction),
@@ -62,7 +61,7 @@ impl MessageIo {
                 self.signals.iter().position(|&s| s == i).map(|k| values[k])
             })
             .ok()?;
-        ids::frame(&self.message, &data[..len])
+        Frame::new(self.message.id, &data[..len], self.message.is_fd).ok()
     }
 
     /// The physical value of resolved signal `k` in `frame` (`None` if the frame does not

@@ -137,7 +137,7 @@ impl CandumpLog {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bus::CanId;
+    use crate::codec::CanId;
     use std::time::Duration;
 
     #[test]
@@ -149,7 +149,7 @@ mod tests {
             UNIX_EPOCH + Duration::from_micros(1_700_000_000_123_456),
         );
         let log = CandumpLog::create(&path, "vcan0", clock).unwrap();
-        let f = Frame::classic(CanId::standard(0x201).unwrap(), &[0xDE, 0xAD]).unwrap();
+        let f = Frame::classic(CanId::standard(0x201), &[0xDE, 0xAD]).unwrap();
         let h = log.handle();
         for i in 0..1000u64 {
             h.frame(MonoTime::from_nanos(i * 1_000_000), &f);

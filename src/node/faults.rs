@@ -20,7 +20,6 @@ use crate::codec::{Database, EncodeMode, Message};
 use crate::testing::fault::{CorruptMode, Fault, FaultKind, Rate};
 use crate::testing::record::{Direction, FaultFiring};
 
-use super::ids;
 use super::lockstep::PlantFrameFilter;
 
 /// SplitMix64: a tiny, fully specified generator (see the module doc).
@@ -159,7 +158,7 @@ impl FaultInjector {
                 continue;
             }
             if let Some(m) = &a.message {
-                if ids::to_codec(frame.id()) != m.id {
+                if frame.id() != m.id {
                     continue;
                 }
             }
@@ -257,7 +256,7 @@ fn rewrite(m: &Message, frame: &Frame, change: impl FnOnce(&mut Vec<f64>)) -> Op
     let len = m
         .encode(&mut data, EncodeMode::Saturate, |i| Some(values[i]))
         .ok()?;
-    ids::frame(m, &data[..len])
+    Frame::new(m.id, &data[..len], m.is_fd).ok()
 }
 
 impl PlantFrameFilter for FaultInjector {

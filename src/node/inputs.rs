@@ -17,8 +17,6 @@ use crate::bus::TimestampedFrame;
 use crate::codec::{Database, ResolvedBinding};
 use crate::ports::Port;
 
-use super::ids;
-
 /// Shortest time between two warnings about malformed frames of one message.
 pub const WARN_INTERVAL: Duration = Duration::from_secs(1);
 
@@ -188,7 +186,7 @@ impl RxSupervisor {
     /// Checks one received frame and, when it is good, applies its values.
     pub fn on_frame(&mut self, tf: &TimestampedFrame) -> RxOutcome {
         self.total += 1;
-        let id = ids::to_codec(tf.frame.id());
+        let id = tf.frame.id();
         let Some(bound) = self.binding.input_for_frame(id) else {
             self.unknown_id += 1;
             return RxOutcome::UnknownId;

@@ -18,7 +18,6 @@ use crate::time::{MonoTime, RunClock, VirtualClock};
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
-use super::ids;
 use super::inputs::{LatestInputs, RxCounts, RxSupervisor};
 use super::outputs::port_values;
 use super::schedule::Schedule;
@@ -167,7 +166,9 @@ pub fn run_lockstep(
                 continue;
             }
             let len = m.bound.encode_array(&mut data, &values);
-            let Some(frame) = ids::frame(m.bound.message(), &data[..len]) else {
+            let Some(frame) =
+                Frame::new(m.bound.message().id, &data[..len], m.bound.message().is_fd).ok()
+            else {
                 continue;
             };
             if let Some(frame) = filter.on_send(now, frame) {

@@ -10,7 +10,6 @@ pub mod bench;
 pub mod candump;
 pub mod core;
 pub mod faults;
-pub mod ids;
 pub mod inputs;
 pub mod lockstep;
 pub mod outputs;

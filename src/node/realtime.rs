@@ -17,7 +17,7 @@ use std::time::Duration;
 
 use tokio::sync::watch;
 
-use crate::bus::{BusCounters, CanRx, CanTx, Transport};
+use crate::bus::{BusCounters, CanRx, CanTx, Frame, Transport};
 use crate::rt::{
     mailbox, LoopConfig, LoopReport, PeriodicMessage, Physics, RealTimeLoop, Snapshot, TxReport,
     TxScheduler,
@@ -26,7 +26,6 @@ use crate::rt::{
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
-use super::ids;
 use super::inputs::{LatestInputs, RxCounts, RxOutcome, RxSupervisor};
 use super::lockstep::{NoFaults, PlantFrameFilter};
 use super::outputs::port_values;
@@ -232,7 +231,7 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
         let mut data = [0u8; 64];
         let m = &messages[i].bound;
         let len = m.encode_array(&mut data, &values);
-        let Some(frame) = ids::frame(m.message(), &data[..len]) else {
+        let Some(frame) = Frame::new(m.message().id, &data[..len], m.message().is_fd).ok() else {
             return false;
         };
         match tx_for_send.send(&frame) {

@@ -26,7 +26,6 @@ use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, 
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
 use crate::node::faults::FaultInjector;
-use crate::node::ids;
 use crate::node::realtime::{run_node_filtered, NodeConfig};
 
 fn open(iface: &str) -> Result<SocketCanBus, String> {
@@ -95,7 +94,7 @@ pub fn record_bus(
             let mut watch = open(iface)?;
             let first = tokio::time::timeout(Duration::from_secs_f64(limit), async {
                 while let Some(f) = watch.recv().await {
-                    if ids::to_codec(f.frame.id()) == id {
+                    if f.frame.id() == id {
                         return true;
                     }
                 }
@@ -131,7 +130,7 @@ pub fn record_bus(
                     f = monitor.recv() => {
                         let Some(f) = f else { break };
                         let t = f.t.as_nanos().saturating_sub(start.as_nanos()) as f64 * 1e-9;
-                        arrivals.entry(ids::to_codec(f.frame.id()).id).or_default().push(t);
+                        arrivals.entry(f.frame.id().id).or_default().push(t);
                     }
                 }
             }

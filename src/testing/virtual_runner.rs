@@ -16,7 +16,6 @@ use crate::testing::scenario::TestScenario;
 use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, Arrivals};
 use crate::node::bench::Bench;
 use crate::node::faults::FaultInjector;
-use crate::node::ids;
 use crate::node::lockstep::{run_lockstep, LockstepConfig};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
@@ -53,7 +52,7 @@ pub fn record_virtual(
         });
         for f in v.frames {
             arrivals
-                .entry(ids::to_codec(f.frame.id()).id)
+                .entry(f.frame.id().id)
                 .or_default()
                 .push(f.t.as_nanos() as f64 * 1e-9);
         }

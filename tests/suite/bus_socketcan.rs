@@ -16,9 +16,10 @@ use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
 use hillsim::bus::{
-    socketcan_available, BusError, CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus,
-    SocketCanConfig, TimestampedFrame, Transport,
+    socketcan_available, BusError, CanRx, CanTx, Frame, LinkState, SocketCanBus, SocketCanConfig,
+    TimestampedFrame, Transport,
 };
+use hillsim::codec::CanId;
 
 static ONE_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
@@ -55,8 +56,8 @@ fn loud(line: &str) {
     let _ = writeln!(std::io::stderr(), "{line}");
 }
 
-fn sid(id: u16) -> CanId {
-    CanId::standard(id).unwrap()
+fn sid(id: u32) -> CanId {
+    CanId::standard(id)
 }
 
 fn run(program: &str, args: &[&str]) {
@@ -100,7 +101,7 @@ struct Candump {
 }
 
 /// Identifier of the frames that only tell us candump is listening.
-const MARKER_ID: u16 = 0x7FE;
+const MARKER_ID: u32 = 0x7FE;
 
 impl Candump {
     /// Starts candump and waits until it demonstrably receives (a marker frame shows up).
@@ -207,12 +208,8 @@ async fn frames_sent_reach_candump_exactly() {
     let mut dump = Candump::start(&tx).await;
     let frames = [
         Frame::classic(sid(0x123), &[0xDE, 0xAD, 0xBE, 0xEF]).unwrap(),
-        Frame::classic(
-            CanId::extended(0x18FE_F100).unwrap(),
-            &[1, 2, 3, 4, 5, 6, 7, 8],
-        )
-        .unwrap(),
-        Frame::classic(CanId::extended(0x42).unwrap(), &[]).unwrap(),
+        Frame::classic(CanId::extended(0x18FE_F100), &[1, 2, 3, 4, 5, 6, 7, 8]).unwrap(),
+        Frame::classic(CanId::extended(0x42), &[]).unwrap(),
         Frame::remote(sid(0x321), 4).unwrap(),
     ];
     let before = MonoTime::now();
@@ -303,7 +300,7 @@ async fn a_cangen_burst_loses_nothing() {
     let mut last_id = None;
     while got < N {
         let f = recv_within(&mut bus, Duration::from_secs(20)).await;
-        let id = f.frame.id().raw();
+        let id = f.frame.id().id;
         if let Some(prev) = last_id {
             assert_eq!(
                 id,
@@ -432,7 +429,7 @@ async fn can_fd_frames_go_both_ways() {
         .split();
     let mut dump = Candump::start(&tx).await;
     let data: Vec<u8> = (0..64).collect();
-    let fd = Frame::fd(CanId::extended(0x18DA_F110).unwrap(), &data, true).unwrap();
+    let fd = Frame::fd(CanId::extended(0x18DA_F110), &data, true).unwrap();
     let classic = Frame::classic(sid(0x100), &[9]).unwrap();
     tx.send(&fd).unwrap();
     tx.send(&classic).unwrap();

@@ -5,7 +5,8 @@
 
 use std::time::Duration;
 
-use hillsim::bus::{CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus, Transport, VirtualBus};
+use hillsim::bus::{CanRx, CanTx, Frame, LinkState, SocketCanBus, Transport, VirtualBus};
+use hillsim::codec::CanId;
 
 /// Echoes every received frame back with its id + 1 until `n` frames were echoed; returns how
 /// many sends failed.
@@ -15,7 +16,7 @@ async fn spawn_echo<T: Transport>(transport: T, n: usize) -> tokio::task::JoinHa
         let mut failed = 0;
         for _ in 0..n {
             let Some(got) = rx.recv().await else { break };
-            let id = CanId::standard(got.frame.id().raw() as u16 + 1).unwrap();
+            let id = CanId::standard(got.frame.id().id + 1);
             if tx
                 .send(&Frame::classic(id, got.frame.data()).unwrap())
                 .is_err()
@@ -37,7 +38,7 @@ async fn generic_echo_over_the_virtual_bus_with_a_fault_in_the_middle() {
     let bus = VirtualBus::new();
     let mut tester = bus.node("tester");
     let echo = spawn_echo(bus.node("echo"), 20).await;
-    let id = CanId::standard(0x10).unwrap();
+    let id = CanId::standard(0x10);
     for i in 0..20u8 {
         if i == 10 {
             // The echo node's reply fails while the link is down; it counts and carries on.
@@ -50,10 +51,7 @@ async fn generic_echo_over_the_virtual_bus_with_a_fault_in_the_middle() {
             .await
             .expect("echo did not answer")
             .unwrap();
-        assert_eq!(
-            (reply.frame.id().raw(), reply.frame.data()),
-            (0x11, &[i][..])
-        );
+        assert_eq!((reply.frame.id().id, reply.frame.data()), (0x11, &[i][..]));
     }
     assert_eq!(echo.await.unwrap(), 0);
     let c = CanTx::counters(&tester);

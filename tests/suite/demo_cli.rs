@@ -5,7 +5,6 @@ use std::process::Command;
 
 use hillsim::bus::Frame;
 use hillsim::codec::builtin_database;
-use hillsim::node::ids;
 
 #[test]
 fn fast_demo_runs_the_closed_loop_over_frames_and_writes_its_files() {
@@ -45,7 +44,7 @@ fn fast_demo_runs_the_closed_loop_over_frames_and_writes_its_files() {
         );
         let frame: Frame = frame.parse().unwrap();
         let msg = db
-            .message_by_id(ids::to_codec(frame.id()))
+            .message_by_id(frame.id())
             .expect("a message of hillsim.dbc");
         msg.decode(frame.data(), |_, _| ()).expect("decodes");
         *per_id.entry(msg.name.clone()).or_insert(0u32) += 1;

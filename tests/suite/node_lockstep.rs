@@ -6,7 +6,8 @@ use std::path::Path;
 
 use hillsim::time::MonoTime;
 
-use hillsim::bus::{CanId, Frame, TimestampedFrame};
+use hillsim::bus::{Frame, TimestampedFrame};
+use hillsim::codec::CanId;
 use hillsim::config::{load_scenario, Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
 use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
@@ -120,7 +121,7 @@ fn malformed_frames_are_counted_and_dropped() {
         t: MonoTime::from_nanos(ms * 1_000_000),
         frame,
     };
-    let id = |raw: u16| CanId::standard(raw).unwrap();
+    let id = |raw: u32| CanId::standard(raw);
     // A good torque frame: 100.0 N m (raw 1000 at 0.1 N m), counter 0.
     let good = |counter: u8| {
         let raw: i16 = 1000;
@@ -141,7 +142,7 @@ fn malformed_frames_are_counted_and_dropped() {
         rx.on_frame(&at(2, Frame::classic(id(0x555), &[0; 8]).unwrap())),
         RxOutcome::UnknownId
     );
-    let ext = Frame::classic(CanId::extended(0x100).unwrap(), &[0; 8]).unwrap();
+    let ext = Frame::classic(CanId::extended(0x100), &[0; 8]).unwrap();
     assert_eq!(rx.on_frame(&at(3, ext)), RxOutcome::UnknownId);
     assert_eq!(rx.on_frame(&at(10, good(1))), RxOutcome::Accepted);
     assert_eq!(rx.on_frame(&at(20, good(1))), RxOutcome::Accepted); // repeat

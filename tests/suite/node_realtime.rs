@@ -6,7 +6,8 @@
 use std::process::Command;
 use std::time::Duration;
 
-use hillsim::bus::{CanId, CanRx, CanTx, Frame, VirtualBus};
+use hillsim::bus::{CanRx, CanTx, Frame, VirtualBus};
+use hillsim::codec::CanId;
 use hillsim::node::bench::Bench;
 use hillsim::node::realtime::{run_node, NodeConfig};
 use hillsim::node::telemetry::telemetry_json;
@@ -16,7 +17,7 @@ fn brake_frame(bar: f64, counter: u8) -> Frame {
     let raw = (bar / 0.01).round() as u16;
     let b = raw.to_le_bytes();
     Frame::classic(
-        CanId::standard(0x101).unwrap(),
+        CanId::standard(0x101),
         &[b[0], b[1], 0, 0, 0, 0, 0, counter],
     )
     .unwrap()
@@ -51,9 +52,9 @@ fn node_publishes_supervises_and_flags_timeouts() {
             ecu.send(&brake_frame(3.0, i & 0x0F)).unwrap();
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
-        ecu.send(&Frame::classic(CanId::standard(0x101).unwrap(), &[1, 2]).unwrap())
+        ecu.send(&Frame::classic(CanId::standard(0x101), &[1, 2]).unwrap())
             .unwrap();
-        ecu.send(&Frame::classic(CanId::standard(0x333).unwrap(), &[0; 8]).unwrap())
+        ecu.send(&Frame::classic(CanId::standard(0x333), &[0; 8]).unwrap())
             .unwrap();
         let mut seen = 0u32;
         let deadline = tokio::time::Instant::now() + Duration::from_millis(300);
