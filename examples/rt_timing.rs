@@ -1,11 +1,14 @@
 //! Timing benchmark driver for `scripts/bench-timing.sh` (issue 4, item 8).
 //!
-//! `rt_timing physics --seconds N [--rt-priority P]` runs the real-time core as `hillsim run`
-//! will: the real plant on the physics thread at 1 kHz, a tokio I/O thread that writes inputs
-//! into the mailbox at random phases (as received frames would arrive) and transmits three
-//! 10 ms messages through the transmit scheduler, each built from the output mailbox. With
-//! `--rt-priority P` the physics thread gets SCHED_FIFO P and the I/O thread P - 1. It prints
-//! tick lateness, step time, input-apply latency and period error.
+//! `rt_timing physics --seconds N [--rt-priority P] [--transmit tick|thread]` runs the plant
+//! node exactly as `hillsim run` does (`hillsim::node::session`), on the in-process bus: the
+//! plant core on the physics thread at 1 kHz, the receive task, and the plant's messages of
+//! `dbc/hillsim.dbc` sent either from the physics thread right after each tick
+//! (`--transmit tick`) or from a transmit thread of its own (`--transmit thread`). A stimulus
+//! node sends EngineTorque and BrakePressure frames at random phases (gaps of 5 to 15 ms), as
+//! ECUs would. With `--rt-priority P` the physics thread gets SCHED_FIFO P (and the transmit
+//! thread P - 1). It prints tick lateness, step time, input-apply latency and the period error
+//! of the 10 ms messages.
 //!
 //! `rt_timing tokio-interval --seconds N` is the baseline: the same plant stepped from a plain
 //! `tokio::time::interval` of 1 ms, lateness measured against the instant each tick was
@@ -15,18 +18,18 @@
 //! script's table; other lines are notes for a person.
 
 use std::hint::black_box;
-
-use hillsim::time::MonoTime;
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
+use hillsim::bus::{CanRx, CanTx, Transport, VirtualBus};
+use hillsim::ecu::signals::MessageIo;
+use hillsim::node::bench::Bench;
+use hillsim::node::realtime::NodeConfig;
+use hillsim::node::session::{io_runtime, Session};
+use hillsim::node::transmit::TransmitMode;
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
-use hillsim::rt::{
-    mailbox, LatencyHistogram, LoopConfig, PeriodicMessage, PlantInputs, PlantPhysics,
-    PreciseTimer, RealTimeLoop, Snapshot, TxScheduler,
-};
+use hillsim::rt::{LatencyHistogram, PreciseTimer};
+use hillsim::time::MonoTime;
 
 #[derive(Parser)]
 struct Args {
@@ -50,6 +53,9 @@ enum Mode {
         /// Name of the run in the table.
         #[arg(long, default_value = "hillsim")]
         label: String,
+        /// Where the plant's messages are sent from.
+        #[arg(long, value_enum, default_value_t = TransmitMode::default())]
+        transmit: TransmitMode,
     },
     /// Baseline: the plant stepped from a plain tokio::time::interval of 1 ms.
     TokioInterval {
@@ -68,7 +74,8 @@ fn main() {
             rt_priority,
             spin_us,
             label,
-        } => physics(seconds, rt_priority, spin_us, &label),
+            transmit,
+        } => physics(seconds, rt_priority, spin_us, transmit, &label),
         Mode::TokioInterval { seconds } => tokio_interval(seconds),
     }
 }
@@ -95,90 +102,88 @@ fn scripted_inputs(t: f64) -> Inputs {
     }
 }
 
-fn physics(seconds: f64, rt_priority: Option<i32>, spin_us: u64, label: &str) {
-    let plant = PlantPhysics::new(Plant::new(VehicleParams::default()).expect("default vehicle"));
-    let (mut in_tx, in_rx) = mailbox(PlantInputs::default());
-    let (out_tx, mut out_rx) = mailbox(Snapshot::initial(&plant));
-    let cfg = LoopConfig {
-        spin: Duration::from_micros(spin_us),
+fn physics(
+    seconds: f64,
+    rt_priority: Option<i32>,
+    spin_us: u64,
+    transmit: TransmitMode,
+    label: &str,
+) {
+    let bench = Bench::builtin(VehicleParams::default());
+    let torque = MessageIo::new(
+        &bench.db,
+        "EngineTorque",
+        &["EngineTorque", "EngTrqCounter"],
+    )
+    .expect("EngineTorque in dbc/hillsim.dbc");
+    let brake = MessageIo::new(
+        &bench.db,
+        "BrakePressure",
+        &["RearBrakePressure", "BrkPrsCounter"],
+    )
+    .expect("BrakePressure in dbc/hillsim.dbc");
+    let cfg = NodeConfig {
         rt_priority,
-        ..LoopConfig::with_dt(DT)
+        spin: Duration::from_micros(spin_us),
+        transmit,
+        ..NodeConfig::with_dt(DT)
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    let running = RealTimeLoop::spawn(cfg, plant, in_rx, out_tx, stop).expect("spawn physics");
-    match running.rt_outcome() {
-        None => println!("note: {label}: normal priority (no --rt-priority)"),
-        Some(Ok(())) => println!(
-            "note: {label}: SCHED_FIFO {} and mlockall granted",
-            rt_priority.unwrap_or_default()
-        ),
-        Some(Err(e)) => println!("WARNING: {label}: {e}"),
-    }
-
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .expect("tokio runtime");
+    let runtime = io_runtime().expect("tokio runtime");
     let run = Duration::from_secs_f64(seconds);
-    // The I/O thread (this one: the runtime is current-thread) one priority below physics, so
-    // that transmissions are not delayed by ordinary processes either.
-    if let Some(p) = rt_priority {
-        match hillsim::rt::request_realtime(p - 1) {
-            Ok(()) => println!("note: {label}: I/O thread on SCHED_FIFO {}", p - 1),
-            Err(e) => println!("WARNING: {label}: I/O thread: {e}"),
-        }
-    }
-    let tx_report = rt.block_on(async move {
+    let (outcome, published) = runtime.block_on(async move {
+        let bus = VirtualBus::new();
+        let (stim_tx, mut stim_rx) = bus.node("stimulus").split();
         let t0 = MonoTime::now();
         let end = t0.plus(run);
         // Inputs at random phases: gaps of 5 to 15 ms with nanosecond jitter, so arrivals
-        // fall uniformly over the 1 ms tick.
+        // fall uniformly over the 1 ms tick. The plant's own frames are drained.
         let writer = tokio::spawn(async move {
             let mut timer = PreciseTimer::new().expect("timerfd");
             let mut next = MonoTime::now();
+            let mut sent = 0u64;
             while next < end {
                 next = next.plus_ns(rand::random_range(5_000_000..15_000_000));
                 timer.sleep_until(next).await.expect("timer");
+                while stim_rx.try_recv().is_some() {}
                 let t = next.saturating_since(t0) as f64 * 1e-9;
-                in_tx.publish(PlantInputs {
-                    inputs: scripted_inputs(t),
-                    ..PlantInputs::default()
-                });
+                let inputs = scripted_inputs(t);
+                let counter = (sent / 2 % 16) as f64;
+                let frame = if sent.is_multiple_of(2) {
+                    let Drive::Wheel(m) = inputs.drive else {
+                        unreachable!("scripted as wheel torque")
+                    };
+                    let t_in = hillsim::plant::drivetrain::transmission_torque(
+                        &VehicleParams::default(),
+                        m,
+                    );
+                    torque.encode(&[t_in, counter])
+                } else {
+                    brake.encode(&[inputs.brake_pressure_bar, counter])
+                };
+                if let Some(f) = frame {
+                    if stim_tx.send(&f).is_ok() {
+                        sent += 1;
+                    }
+                }
             }
-            in_tx.published()
+            sent
         });
-        let sched = TxScheduler::new(
-            ["WheelSpeeds", "BodyMotion", "PlantState"]
-                .iter()
-                .enumerate()
-                .map(|(i, name)| PeriodicMessage {
-                    name: (*name).into(),
-                    period: Duration::from_millis(10),
-                    offset: Duration::from_millis(2 * i as u64),
-                })
-                .collect(),
-        )
-        .expect("schedule");
-        let stop = tokio::time::sleep(run);
-        let report = sched
-            .run(t0.plus(Duration::from_millis(5)), stop, |i, _ideal| {
-                // Stands in for the codec: pack the latest outputs into a frame payload.
-                let s = out_rx.poll().latest.value;
-                let o = s.output.outputs;
-                let v = [o.omega_front, o.x, o.t][i];
-                let mut payload = [0u8; 8];
-                payload[..4].copy_from_slice(&((v * 1e3) as i32).to_le_bytes());
-                payload[4..].copy_from_slice(&(s.tick_index as u32).to_le_bytes());
-                black_box(payload);
-                true
-            })
+        let outcome = Session::new(&bench, cfg)
+            .run(bus.node("plant"), tokio::time::sleep(run))
             .await
-            .expect("transmit scheduler");
-        let published = writer.await.expect("writer task");
-        println!("note: {label}: {published} inputs published");
-        report
+            .expect("plant node");
+        (outcome, writer.await.expect("writer task"))
     });
-    let report = running.stop_and_join();
+    match &outcome.rt_refused {
+        Some(e) => println!("WARNING: {label}: {e}"),
+        None if rt_priority.is_some() => println!(
+            "note: {label}: SCHED_FIFO {} and mlockall granted",
+            rt_priority.unwrap_or_default()
+        ),
+        None => println!("note: {label}: normal priority (no --rt-priority)"),
+    }
+    println!("note: {label}: transmit {transmit:?}, {published} input frames sent");
+    let report = &outcome.loop_report;
     let dt_ns = DT.as_nanos() as u64;
     println!(
         "note: {label}: {} ticks, {} late (> 1 ms), {} overdue (caught up), {} skipped, \
@@ -202,8 +207,10 @@ fn physics(seconds: f64, rt_priority: Option<i32>, spin_us: u64, label: &str) {
         &report.apply_latency,
     );
     let mut all = LatencyHistogram::new();
-    for m in &tx_report.messages {
-        all.merge(&m.period_error);
+    for m in &outcome.tx.messages {
+        if m.period == Duration::from_millis(10) {
+            all.merge(&m.period_error);
+        }
         println!(
             "note: {label}: {} sent {}, failed {}, skipped {}",
             m.name, m.sent, m.failed, m.skipped

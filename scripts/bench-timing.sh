@@ -1,18 +1,22 @@
 #!/usr/bin/env bash
-# Timing benchmark of the real-time core (issue 4, item 8), on the host, no CAN needed.
+# Timing benchmark of the real-time core, on the host, no CAN needed: the plant node as
+# `hillsim run` runs it, on the in-process bus.
 #
 #   scripts/bench-timing.sh [--seconds N] [--priority P] [--spin-us S]
 #
 # Runs, one after another in the same invocation, each for N seconds (default 60) at 1 kHz:
 #   1. cyclictest (rt-tests) at 1000 us, normal priority
-#   2. hillsim's physics thread with the real plant, normal priority
-#   3. cyclictest at 1000 us, SCHED_FIFO P (default 80), memory locked
-#   4. hillsim's physics thread with --rt-priority P
-#   5. the baseline: the plant stepped from a plain tokio::time::interval of 1 ms
-# Runs 2 and 4 also measure the period error of three 10 ms messages sent by the transmit
-# scheduler and the latency from an input arriving in the mailbox (written by a tokio task at
-# random phases) to the tick that applies it. Prints one table (p50/p99/p99.9/max in us) and
-# the load average before and after. Needs root for SCHED_FIFO (says so when refused).
+#   2. the plant node, normal priority, --transmit tick (messages sent by the physics thread)
+#   3. the plant node, normal priority, --transmit thread (a transmit thread of its own)
+#   4. cyclictest at 1000 us, SCHED_FIFO P (default 80), memory locked
+#   5. the plant node with --rt-priority P, --transmit tick
+#   6. the plant node with --rt-priority P, --transmit thread
+#   7. the baseline: the plant stepped from a plain tokio::time::interval of 1 ms
+# Runs 2, 3, 5 and 6 also measure the period error of the plant's 10 ms messages and the
+# latency from an input frame arriving (sent by a stimulus node at random phases) to the tick
+# that applies it. Prints one table (p50/p99/p99.9/max in us), the two transmit modes side by
+# side, and the load average before and after. Needs root for SCHED_FIFO (says so when
+# refused).
 set -euo pipefail
 
 secs=60
@@ -77,26 +81,32 @@ read -r jif_before steal_before < <(cpu_jiffies)
 load_before=$(uptime)
 echo "== load before: $load_before"
 
-echo "== 1/5 cyclictest -i1000 (normal priority), ${secs}s"
+echo "== 1/7 cyclictest -i1000 (normal priority), ${secs}s"
 cyclictest -q -t1 -i1000 -D"$secs" -h"$hist_us" >"$out/ct-normal.txt"
 cyclic_row "cyclictest" "$out/ct-normal.txt" >"$out/rows.txt"
 
-echo "== 2/5 hillsim physics thread (normal priority), ${secs}s"
-"$bin" physics --seconds "$secs" --spin-us "$spin_us" --label "hillsim" | tee "$out/hs-normal.txt" | grep -v '^ROW' || true
-grep '^ROW' "$out/hs-normal.txt" >>"$out/rows.txt"
+# hillsim_run STEP LABEL FILE ARGS...: one run of the plant node, its ROW lines kept.
+hillsim_run() {
+    local step="$1" label="$2" file="$3"; shift 3
+    echo "== $step $label, ${secs}s"
+    "$bin" physics --seconds "$secs" --spin-us "$spin_us" --label "$label" "$@" | tee "$out/$file" | grep -v '^ROW' || true
+    grep '^ROW' "$out/$file" >>"$out/rows.txt"
+}
 
-echo "== 3/5 cyclictest -i1000 -p$prio -m, ${secs}s"
+hillsim_run 2/7 "hillsim tick" hs-tick.txt --transmit tick
+hillsim_run 3/7 "hillsim thread" hs-thread.txt --transmit thread
+
+echo "== 4/7 cyclictest -i1000 -p$prio -m, ${secs}s"
 if cyclictest -q -m -t1 -p"$prio" -i1000 -D"$secs" -h"$hist_us" >"$out/ct-rt.txt"; then
     cyclic_row "cyclictest -p$prio" "$out/ct-rt.txt" >>"$out/rows.txt"
 else
     echo "WARNING: cyclictest -p$prio failed (not permitted?); no row for it"
 fi
 
-echo "== 4/5 hillsim physics thread --rt-priority $prio, ${secs}s"
-"$bin" physics --seconds "$secs" --spin-us "$spin_us" --rt-priority "$prio" --label "hillsim --rt-priority $prio" | tee "$out/hs-rt.txt" | grep -v '^ROW' || true
-grep '^ROW' "$out/hs-rt.txt" >>"$out/rows.txt"
+hillsim_run 5/7 "hillsim -p$prio tick" hs-rt-tick.txt --rt-priority "$prio" --transmit tick
+hillsim_run 6/7 "hillsim -p$prio thread" hs-rt-thread.txt --rt-priority "$prio" --transmit thread
 
-echo "== 5/5 plain tokio::time::interval(1 ms), ${secs}s"
+echo "== 7/7 plain tokio::time::interval(1 ms), ${secs}s"
 "$bin" tokio-interval --seconds "$secs" >"$out/tokio.txt"
 grep '^ROW' "$out/tokio.txt" >>"$out/rows.txt"
 
@@ -112,6 +122,22 @@ printf '%-28s %-32s %8s %10s %10s %10s %10s\n' run metric count "p50 us" "p99 us
 while IFS='|' read -r _ run metric count p50 p99 p999 max; do
     printf '%-28s %-32s %8s %10s %10s %10s %10s\n' "$run" "$metric" "$count" "$p50" "$p99" "$p999" "$max"
 done <"$out/rows.txt"
+echo
+echo "== transmit modes side by side (p50 / p99 / p99.9 / max, us): tick = sent by the physics"
+echo "   thread right after its tick; thread = a transmit thread of its own"
+side_by_side() {
+    local tick="$1" thread="$2"
+    awk -F'|' -v a="$tick" -v b="$thread" '
+        $2 == a { k[$3] = 1; order[++n] = $3; A[$3] = $5 " / " $6 " / " $7 " / " $8 }
+        $2 == b { B[$3] = $5 " / " $6 " / " $7 " / " $8 }
+        END {
+            printf "%-34s %-34s %-34s\n", "metric", a, b
+            for (i = 1; i <= n; i++) printf "%-34s %-34s %-34s\n", order[i], A[order[i]], B[order[i]]
+        }' "$out/rows.txt"
+}
+side_by_side "hillsim tick" "hillsim thread"
+echo
+side_by_side "hillsim -p$prio tick" "hillsim -p$prio thread"
 echo
 echo "cyclictest reports its wake-up latency in whole us (sleep only); hillsim's tick lateness is"
 echo "wake time minus deadline after a ${spin_us} us spin; the tokio row is lateness against the"

@@ -16,18 +16,17 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
 
 use clap::Args;
-use tokio::sync::watch;
 
 use hillsim::bus::VirtualBus;
 use hillsim::config::{Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
-use hillsim::ecu::task::run_ecu;
-use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
+use hillsim::ecu::{BrakeEcu, EcuNode, EngineEcu};
 use hillsim::node::bench::Bench;
 use hillsim::node::candump::{CandumpLog, LogHandle, WallClock};
 use hillsim::node::core::OutputSnapshot;
 use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
-use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::realtime::NodeConfig;
+use hillsim::node::session::{io_runtime, Session};
 use hillsim::node::telemetry::telemetry_text;
 use hillsim::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
 use hillsim::report::recorder::Recorder;
@@ -239,7 +238,7 @@ fn run_fast(
     log: &LogHandle,
     w: &mut Watcher,
 ) -> Result<String, String> {
-    let mut ecus: Vec<Box<dyn Ecu>> = vec![Box::new(engine), Box::new(brake)];
+    let mut ecus: Vec<Box<dyn EcuNode>> = vec![Box::new(engine), Box::new(brake)];
     let cfg = LockstepConfig {
         dt_s: DT,
         duration_s: duration,
@@ -264,11 +263,7 @@ fn run_real_time(
     log: LogHandle,
     w: &mut Watcher,
 ) -> Result<String, String> {
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    let runtime = io_runtime()?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
     let outcome = std::thread::scope(|scope| {
         scope.spawn(move || {
@@ -278,24 +273,15 @@ fn run_real_time(
         });
         runtime.block_on(async {
             let bus = VirtualBus::new();
-            let plant = bus.node("plant");
-            let (stop_tx, stop_rx) = watch::channel(false);
-            let stopped = |mut r: watch::Receiver<bool>| async move {
-                let _ = r.wait_for(|v| *v).await;
-            };
-            let e = tokio::spawn(run_ecu(
-                engine,
-                bus.node("engine"),
-                stopped(stop_rx.clone()),
-            ));
-            let b = tokio::spawn(run_ecu(brake, bus.node("brake"), stopped(stop_rx.clone())));
-            let stop = tokio::time::sleep(Duration::from_secs_f64(duration));
             let cfg = NodeConfig::with_dt(Duration::from_secs_f64(DT));
-            let outcome = run_node(bench, plant, cfg, Some(log), Some(snap_tx), stop).await;
-            let _ = stop_tx.send(true);
-            let _ = e.await;
-            let _ = b.await;
-            outcome
+            let stop = tokio::time::sleep(Duration::from_secs_f64(duration));
+            Session::new(bench, cfg)
+                .log(log)
+                .snapshots(snap_tx)
+                .ecu(engine, bus.node("engine"))
+                .ecu(brake, bus.node("brake"))
+                .run(bus.node("plant"), stop)
+                .await
         })
     })?;
     Ok(telemetry_text(&outcome))

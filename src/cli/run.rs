@@ -20,9 +20,11 @@ use hillsim::config::load_vehicle;
 use hillsim::node::bench::Bench;
 use hillsim::node::candump::{CandumpLog, WallClock};
 use hillsim::node::core::OutputSnapshot;
-use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::realtime::NodeConfig;
+use hillsim::node::session::{io_runtime, Session};
 use hillsim::node::telemetry::{telemetry_json, telemetry_text};
 use hillsim::node::timeouts::TimeoutPolicy;
+use hillsim::node::transmit::TransmitMode;
 use hillsim::plant::VehicleParams;
 use hillsim::report::trace::TraceWriter;
 use hillsim::sim::Sample;
@@ -71,6 +73,10 @@ pub struct RunArgs {
     /// Open the interface for CAN FD frames.
     #[arg(long)]
     pub fd: bool,
+    /// Where the plant's periodic messages are sent from: `tick` (the physics thread, right
+    /// after the tick that made the values) or `thread` (a transmit thread of its own).
+    #[arg(long, value_enum, default_value_t = TransmitMode::default())]
+    pub transmit: TransmitMode,
 }
 
 fn refuse(what: impl std::fmt::Display) -> ExitCode {
@@ -109,14 +115,10 @@ pub fn run(args: &RunArgs) -> ExitCode {
             args.interface
         ));
     }
-    let runtime = match tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-    {
+    let runtime = match io_runtime() {
         Ok(r) => r,
         Err(e) => {
-            eprintln!("error: cannot start the I/O runtime: {e}");
+            eprintln!("error: {e}");
             return ExitCode::from(1);
         }
     };
@@ -175,16 +177,13 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
         dt: Duration::from_secs_f64(args.dt),
         rt_priority: args.rt_priority,
         spin: Duration::from_micros(args.spin_us),
+        transmit: args.transmit,
     };
-    let outcome = run_node(
-        &bench,
-        bus,
-        cfg,
-        log.as_ref().map(|l| l.handle()),
-        Some(snap_tx),
-        stop,
-    )
-    .await;
+    let mut session = Session::new(&bench, cfg).snapshots(snap_tx);
+    if let Some(l) = &log {
+        session = session.log(l.handle());
+    }
+    let outcome = session.run(bus, stop).await;
     let mut code = ExitCode::SUCCESS;
     let outcome = match outcome {
         Ok(o) => Some(o),

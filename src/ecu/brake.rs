@@ -5,6 +5,8 @@
 //! frames: displacement from BodyMotion, wheel torque from the engine's frame and the
 //! drivetrain ratio it is configured with.
 
+use std::time::Duration;
+
 use crate::bus::{Frame, TimestampedFrame};
 
 use crate::codec::Database;
@@ -14,7 +16,8 @@ use crate::plant::VehicleParams;
 use crate::time::MonoTime;
 
 use super::signals::{MessageIo, MissingSignal};
-use super::{Ecu, Schedule};
+use super::EcuNode;
+use crate::rt::Periodic;
 
 /// Period of the BrakePressure message [ns] (its `GenMsgCycleTime` in `dbc/hillsim.dbc`).
 pub const PERIOD_NS: u64 = 10_000_000;
@@ -26,7 +29,7 @@ pub struct BrakeEcu {
     motion_in: MessageIo,
     vehicle: VehicleParams,
     law: BrakeLaw,
-    schedule: Schedule,
+    schedule: Periodic,
     x: f64,
     m_k: f64,
     counter: u8,
@@ -46,7 +49,7 @@ impl BrakeEcu {
             motion_in: MessageIo::new(db, "BodyMotion", &["BodyDisplacement"])?,
             law: BrakeLaw::new(kind, &vehicle, hold_factor),
             vehicle,
-            schedule: Schedule::new(PERIOD_NS),
+            schedule: Periodic::from_first_poll(Duration::from_nanos(PERIOD_NS)),
             x: 0.0,
             m_k: 0.0,
             counter: 0,
@@ -59,7 +62,7 @@ impl BrakeEcu {
     }
 }
 
-impl Ecu for BrakeEcu {
+impl EcuNode for BrakeEcu {
     fn name(&self) -> &str {
         "brake"
     }
@@ -77,7 +80,7 @@ impl Ecu for BrakeEcu {
     }
 
     fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame)) {
-        if !self.schedule.due(now) {
+        if self.schedule.poll(now).is_none() {
             return;
         }
         let pressure = self.law.pressure(self.x, self.m_k);

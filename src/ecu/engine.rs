@@ -4,6 +4,8 @@
 //! Owns the stimulus side of a bench run. It must not know the plant's state: it plays its
 //! table from the time of its first poll.
 
+use std::time::Duration;
+
 use crate::bus::{Frame, TimestampedFrame};
 
 use crate::codec::Database;
@@ -13,7 +15,8 @@ use crate::plant::VehicleParams;
 use crate::time::MonoTime;
 
 use super::signals::{MessageIo, MissingSignal};
-use super::{Ecu, Schedule};
+use super::EcuNode;
+use crate::rt::Periodic;
 
 /// Period of the EngineTorque message [ns] (its `GenMsgCycleTime` in `dbc/hillsim.dbc`).
 pub const PERIOD_NS: u64 = 10_000_000;
@@ -24,7 +27,7 @@ pub struct EngineEcu {
     table: Table,
     kind: TorqueKind,
     vehicle: VehicleParams,
-    schedule: Schedule,
+    schedule: Periodic,
     start: Option<MonoTime>,
     counter: u8,
 }
@@ -43,7 +46,7 @@ impl EngineEcu {
             table,
             kind,
             vehicle,
-            schedule: Schedule::new(PERIOD_NS),
+            schedule: Periodic::from_first_poll(Duration::from_nanos(PERIOD_NS)),
             start: None,
             counter: 0,
         })
@@ -59,7 +62,7 @@ impl EngineEcu {
     }
 }
 
-impl Ecu for EngineEcu {
+impl EcuNode for EngineEcu {
     fn name(&self) -> &str {
         "engine"
     }
@@ -68,7 +71,7 @@ impl Ecu for EngineEcu {
 
     fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame)) {
         let start = *self.start.get_or_insert(now);
-        if !self.schedule.due(now) {
+        if self.schedule.poll(now).is_none() {
             return;
         }
         let t = (now.as_nanos() - start.as_nanos()) as f64 * 1e-9;

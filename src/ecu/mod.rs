@@ -16,11 +16,10 @@ pub use engine::EngineEcu;
 
 use crate::bus::{Frame, TimestampedFrame};
 
-pub use crate::node::schedule::Schedule;
 use crate::time::MonoTime;
 
 /// A node on the bus that reacts to frames and sends its own on a schedule.
-pub trait Ecu {
+pub trait EcuNode {
     /// Its name (for logs).
     fn name(&self) -> &str;
     /// Takes a frame seen on the bus.

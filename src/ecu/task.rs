@@ -12,10 +12,10 @@ use tokio::time::MissedTickBehavior;
 
 use crate::bus::{CanRx, CanTx, Transport};
 
-use super::Ecu;
+use super::EcuNode;
 
 /// Runs `ecu` on `transport` until `stop` completes.
-pub async fn run_ecu<E: Ecu + Send, T: Transport>(
+pub async fn run_ecu<E: EcuNode + Send, T: Transport>(
     mut ecu: E,
     transport: T,
     stop: impl Future<Output = ()>,

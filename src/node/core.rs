@@ -7,23 +7,12 @@
 //! threads: it is handed the inputs and the time.
 
 use crate::plant::{EnergyLedger, Event, Outputs, ParamError, Plant, VehicleParams};
+use crate::rt::Physics;
 
 use crate::time::MonoTime;
 
-use super::inputs::LatestInputs;
+use super::inputs::{BenchCommand, LatestInputs};
 use super::timeouts::{plant_inputs, InputTimeouts, TimeoutPolicy, TimeoutState};
-
-/// Command codes of the PlantCommand message.
-pub mod command {
-    /// No command.
-    pub const NONE: u8 = 0;
-    /// Reset the plant to rest (with the slope given, if any).
-    pub const RESET: u8 = 1;
-    /// Stop stepping; outputs keep being published.
-    pub const PAUSE: u8 = 2;
-    /// Step again.
-    pub const RESUME: u8 = 3;
-}
 
 /// What the plant publishes after a tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +49,7 @@ pub struct PlantCore {
     ticks: u64,
     timeout_state: TimeoutState,
     pressure: f64,
+    stepped: bool,
 }
 
 impl PlantCore {
@@ -79,6 +69,7 @@ impl PlantCore {
             ticks: 0,
             timeout_state: TimeoutState::default(),
             pressure: 0.0,
+            stepped: false,
         })
     }
 
@@ -90,6 +81,7 @@ impl PlantCore {
     /// One tick of `dt` at bus time `now` with the latest inputs; returns the step's events.
     pub fn tick(&mut self, latest: &LatestInputs, now: MonoTime, dt: f64) -> &[Event] {
         self.ticks += 1;
+        self.stepped = false;
         if latest.command_seq != self.command_seq {
             self.command_seq = latest.command_seq;
             self.apply_command(latest.command, latest.slope_deg);
@@ -103,12 +95,22 @@ impl PlantCore {
         }
         let inputs = plant_inputs(latest, self.timeout_state, self.policy);
         self.pressure = inputs.brake_pressure_bar;
+        self.stepped = true;
         self.plant.step(&inputs, dt)
     }
 
-    fn apply_command(&mut self, code: u8, slope_deg: Option<f64>) {
-        match code {
-            command::RESET => {
+    /// The events of the last tick (none when it did not step the plant).
+    pub fn events(&self) -> &[Event] {
+        if self.stepped {
+            self.plant.events()
+        } else {
+            &[]
+        }
+    }
+
+    fn apply_command(&mut self, command: BenchCommand, slope_deg: Option<f64>) {
+        match command {
+            BenchCommand::Reset => {
                 let mut vehicle = self.vehicle.clone();
                 if let Some(s) = slope_deg.filter(|s| s.is_finite()) {
                     vehicle.alpha_deg = s;
@@ -123,9 +125,9 @@ impl PlantCore {
                     Err(e) => tracing::warn!("RESET refused, plant kept: {e}"),
                 }
             }
-            command::PAUSE => self.paused = true,
-            command::RESUME => self.paused = false,
-            _ => {}
+            BenchCommand::Pause => self.paused = true,
+            BenchCommand::Resume => self.paused = false,
+            BenchCommand::None | BenchCommand::Unknown(_) => {}
         }
     }
 
@@ -142,5 +144,21 @@ impl PlantCore {
             brake_pressure_bar: self.pressure,
             ledger: self.plant.ledger(),
         }
+    }
+}
+
+/// The core as the tick loop steps it, in real time (the physics thread) and in lock-step
+/// alike: the inputs' timeouts are judged at the tick's time on the loop's clock, the clock
+/// that stamped the frames.
+impl Physics for PlantCore {
+    type Input = LatestInputs;
+    type Output = OutputSnapshot;
+
+    fn step(&mut self, input: &LatestInputs, now: MonoTime, dt: f64) {
+        self.tick(input, now, dt);
+    }
+
+    fn output(&self) -> OutputSnapshot {
+        self.snapshot()
     }
 }

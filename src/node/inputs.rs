@@ -20,6 +20,36 @@ use crate::ports::Port;
 /// Shortest time between two warnings about malformed frames of one message.
 pub const WARN_INTERVAL: Duration = Duration::from_secs(1);
 
+/// A command of the test bench (the PlantCommand message's `Command` signal), decoded once
+/// where the frame comes in ([`RxSupervisor`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BenchCommand {
+    /// No command (code 0).
+    #[default]
+    None,
+    /// Reset the plant to rest, with the slope given if any (code 1).
+    Reset,
+    /// Stop stepping; outputs keep being published (code 2).
+    Pause,
+    /// Step again (code 3).
+    Resume,
+    /// A code the bench does not know: counted as a command, does nothing.
+    Unknown(u8),
+}
+
+impl BenchCommand {
+    /// The command of a `Command` signal's value.
+    pub fn from_code(code: u8) -> Self {
+        match code {
+            0 => BenchCommand::None,
+            1 => BenchCommand::Reset,
+            2 => BenchCommand::Pause,
+            3 => BenchCommand::Resume,
+            other => BenchCommand::Unknown(other),
+        }
+    }
+}
+
 /// The latest accepted input values, with the arrival time of the frame that set them.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct LatestInputs {
@@ -33,8 +63,8 @@ pub struct LatestInputs {
     pub brake_at: Option<MonoTime>,
     /// Number of PlantCommand frames accepted so far (a new one is a new command).
     pub command_seq: u64,
-    /// The last command code (NONE=0, RESET=1, PAUSE=2, RESUME=3).
-    pub command: u8,
+    /// The last command.
+    pub command: BenchCommand,
     /// The slope of the last command [deg], applied on RESET.
     pub slope_deg: Option<f64>,
     /// Arrival of the last accepted command.
@@ -274,7 +304,7 @@ impl RxSupervisor {
             l.brake_at = Some(tf.t);
         }
         if present[Port::Command as usize] {
-            l.command = values[Port::Command as usize] as u8;
+            l.command = BenchCommand::from_code(values[Port::Command as usize] as u8);
             l.slope_deg = present[Port::SlopeDeg as usize].then(|| values[Port::SlopeDeg as usize]);
             l.command_seq += 1;
             l.command_at = Some(tf.t);

@@ -2,26 +2,31 @@
 //! fast as the machine goes and deterministically (the same run gives the same frames and the
 //! same trace every time).
 //!
-//! Owns the order of one virtual tick: advance the clock; each ECU takes what it has received
-//! and sends what is due; the plant takes its frames, ticks, and sends what is due; the tap
-//! logs every frame of the tick. It must not hold physics or codec logic: it wires
-//! [`PlantCore`], [`RxSupervisor`] and the codec's bound messages to a [`VirtualBus`].
+//! Owns the order of one virtual tick: advance the clock to the tick's deadline; each ECU takes
+//! what it has received and sends what is due; the plant takes its frames (through the input
+//! mailbox), the same [`TickLoop`] as the physics thread ticks it, and the same transmit
+//! schedule as `--transmit tick` sends what is due; the tap logs every frame of the tick. It
+//! must not hold physics or codec logic: it wires [`PlantCore`], [`RxSupervisor`],
+//! [`PlantTx`] and a [`TxPlan`] to a [`VirtualBus`] on a [`VirtualClock`].
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
 
 use crate::bus::{
-    CanRx, CanTx, Frame, TimestampedFrame, VirtualBus, VirtualNode, DEFAULT_QUEUE_FRAMES,
+    CanRx, CanTx, Frame, TimestampedFrame, Transport, VirtualBus, VirtualNode, DEFAULT_QUEUE_FRAMES,
 };
-
-use crate::ecu::Ecu;
+use crate::ecu::EcuNode;
 use crate::plant::{EnergyLedger, Event, ParamError};
+use crate::rt::{mailbox, LoopConfig, Snapshot, TickLoop, TxPlan};
 use crate::time::{MonoTime, RunClock, VirtualClock};
 
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
-use super::inputs::{LatestInputs, RxCounts, RxSupervisor};
-use super::outputs::port_values;
-use super::schedule::Schedule;
+use super::inputs::{LatestInputs, RxCounts, RxOutcome, RxSupervisor};
 use super::timeouts::InputTimeouts;
+use super::transmit::{tx_plan_messages, PlantTx};
 
 /// Length and step of a virtual-time run.
 #[derive(Debug, Clone, Copy)]
@@ -102,7 +107,7 @@ impl PlantFrameFilter for NoFaults {
 /// Runs the plant with `ecus` in virtual time, calling `on_tick` after every tick.
 pub fn run_lockstep(
     bench: &Bench,
-    ecus: &mut [Box<dyn Ecu>],
+    ecus: &mut [Box<dyn EcuNode>],
     cfg: LockstepConfig,
     filter: &mut dyn PlantFrameFilter,
     log: Option<&LogHandle>,
@@ -110,28 +115,44 @@ pub fn run_lockstep(
 ) -> Result<LockstepReport, ParamError> {
     let clock = VirtualClock::new();
     let bus = VirtualBus::with_options(RunClock::Virtual(clock.clone()), DEFAULT_QUEUE_FRAMES);
-    let mut plant_node = bus.node("plant");
+    let (plant_tx, mut plant_rx) = bus.node("plant").split();
     let mut ecu_nodes: Vec<VirtualNode> = ecus.iter().map(|e| bus.node(e.name())).collect();
     let mut tap = bus.node("log");
     let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, clock.now());
-    let mut core = PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy)?;
+    let core = PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy)?;
     let mut rx = RxSupervisor::new(&bench.db, &bench.binding);
-    let tx_messages = bench.tx_messages();
-    let mut schedules: Vec<Schedule> = tx_messages
-        .iter()
-        .map(|m| Schedule::new(m.period_ns))
-        .collect();
-    let mut tx_sent = vec![0u64; tx_messages.len()];
+    let dt_ns = (cfg.dt_s * 1e9).round() as u64;
+    let ticks = (cfg.duration_s / cfg.dt_s).round() as u64;
+    let loop_cfg = LoopConfig {
+        max_ticks: Some(ticks),
+        ..LoopConfig::with_dt(Duration::from_nanos(dt_ns))
+    };
+    let (mut input_w, input_r) = mailbox(LatestInputs::default());
+    let (output_w, _output_r) = mailbox(Snapshot::initial(&core));
+    let initial = core.snapshot();
+    // Ticks at 0, dt, 2 dt, ...: the clock is moved to each deadline before the ECUs run, so
+    // the tick itself never waits.
+    let mut tl = TickLoop::with_first_deadline(
+        loop_cfg,
+        clock.clone(),
+        MonoTime::ZERO,
+        core,
+        input_r,
+        output_w,
+    );
+    let dropped = Arc::new(AtomicU64::new(0));
+    let mut out = PlantTx::new(bench, plant_tx, None, None, Arc::clone(&dropped), initial);
+    // The schedule of `--transmit tick` on the grid of the ticks, which start at 0.
+    let mut plan = TxPlan::new(tx_plan_messages(out.messages(), false), MonoTime::ZERO)
+        .expect("DBC cycle times above 0 (Bench::tx_messages keeps only those)");
+    let mut tx_sent = vec![0u64; out.messages().len()];
     let mut tx_failed = 0u64;
     let mut frames_on_bus = 0u64;
     let mut handed = Vec::new();
     let mut delayed = Vec::new();
     let mut on_bus = Vec::new();
-    let dt_ns = (cfg.dt_s * 1e9).round() as u64;
-    let ticks = (cfg.duration_s / cfg.dt_s).round() as u64;
-    let mut data = [0u8; 64];
-    for k in 0..ticks {
-        let now = clock.advance_to(MonoTime::from_nanos(k * dt_ns));
+    while !tl.finished() {
+        let now = clock.advance_to(tl.deadline(tl.next_index()));
         for (ecu, node) in ecus.iter_mut().zip(ecu_nodes.iter_mut()) {
             while let Some(f) = node.try_recv() {
                 ecu.on_frame(&f);
@@ -142,42 +163,36 @@ pub fn run_lockstep(
         }
         handed.clear();
         filter.release(now, &mut handed);
-        while let Some(f) = plant_node.try_recv() {
+        while let Some(f) = plant_rx.try_recv() {
             filter.on_receive(now, f, &mut handed);
         }
         for f in &handed {
-            rx.on_frame(f);
+            if rx.on_frame(f) == RxOutcome::Accepted {
+                input_w.publish_at(*rx.latest(), f.t);
+            }
         }
         let latest = *rx.latest();
-        let events = core.tick(&latest, now, cfg.dt_s).to_vec();
-        let mut snapshot = core.snapshot();
+        let polled = tl.tick();
+        let events = tl.physics().events().to_vec();
+        dropped.store(rx.counts().wrong_length, Ordering::Relaxed);
+        let mut snapshot = polled.output;
         snapshot.frames_dropped = rx.counts().wrong_length;
-        let values = port_values(&snapshot);
         delayed.clear();
         filter.release_tx(now, &mut delayed);
         for frame in &delayed {
-            match plant_node.send(frame) {
-                Ok(_) => {}
-                Err(_) => tx_failed += 1,
+            if out.tx().send(frame).is_err() {
+                tx_failed += 1;
             }
         }
-        for (i, m) in tx_messages.iter().enumerate() {
-            if !schedules[i].due(now) {
-                continue;
+        plan.fire_due(&clock, |i, _ideal| {
+            let sent = out.send_filtered(i, &polled, &mut |frame| filter.on_send(now, frame));
+            match sent {
+                Some(true) => tx_sent[i] += 1,
+                Some(false) => tx_failed += 1,
+                None => {}
             }
-            let len = m.bound.encode_array(&mut data, &values);
-            let Some(frame) =
-                Frame::new(m.bound.message().id, &data[..len], m.bound.message().is_fd).ok()
-            else {
-                continue;
-            };
-            if let Some(frame) = filter.on_send(now, frame) {
-                match plant_node.send(&frame) {
-                    Ok(_) => tx_sent[i] += 1,
-                    Err(_) => tx_failed += 1,
-                }
-            }
-        }
+            sent == Some(true)
+        });
         on_bus.clear();
         while let Some(f) = tap.try_recv() {
             frames_on_bus += 1;
@@ -197,13 +212,14 @@ pub fn run_lockstep(
     Ok(LockstepReport {
         ticks,
         rx: rx.counts(),
-        tx_sent: tx_messages
+        tx_sent: out
+            .messages()
             .iter()
             .zip(tx_sent)
             .map(|(m, n)| (m.bound.message().name.clone(), n))
             .collect(),
         tx_failed,
         frames_on_bus,
-        ledger: core.plant().ledger(),
+        ledger: tl.physics().plant().ledger(),
     })
 }

@@ -14,6 +14,7 @@ pub mod inputs;
 pub mod lockstep;
 pub mod outputs;
 pub mod realtime;
-pub mod schedule;
+pub mod session;
 pub mod telemetry;
 pub mod timeouts;
+pub mod transmit;

@@ -1,35 +1,33 @@
 //! The plant node in real time: the physics thread of `crate::rt` ticking the plant, and the
-//! tokio side around it receiving, supervising, transmitting and logging frames on any
-//! [`Transport`] (SocketCAN on a bench, the in-process bus for the demo).
+//! tokio side around it receiving, supervising and logging frames on any [`Transport`]
+//! (SocketCAN on a bench, the in-process bus for the demo), with the transmit schedule either
+//! on the physics thread right after each tick or on a thread of its own ([`TransmitMode`]).
 //!
 //! Owns the wiring of a real-time run: the receive task (frames in, [`RxSupervisor`], the
-//! input mailbox), the transmit schedule (output mailbox, codec, frames out, each message on
-//! its own absolute `GenMsgCycleTime` schedule), the candump log, the hand-over of published
-//! snapshots to a recorder, and the stop. The physics thread never waits for any of these:
-//! inputs and outputs cross in latest-value mailboxes. It must not hold physics or codec logic.
+//! input mailbox), where the transmit schedule runs, the hand-over of published snapshots to a
+//! recorder, and the stop ([`Shutdown`]). The physics thread never waits for any of these:
+//! inputs and outputs cross in latest-value mailboxes, and a frame handed to a transport never
+//! blocks. It must not hold physics or codec logic. `crate::node::session` is how callers
+//! start one.
 
-use std::future::Future;
-
-use crate::time::MonoTime;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
-use tokio::sync::watch;
-
-use crate::bus::{BusCounters, CanRx, CanTx, Frame, Transport};
+use crate::bus::{BusCounters, CanRx, CanTx, Transport};
 use crate::rt::{
-    mailbox, LoopConfig, LoopReport, PeriodicMessage, Physics, RealTimeLoop, Snapshot, TxReport,
+    mailbox, LoopConfig, LoopReport, Physics, RealTimeLoop, Shutdown, Snapshot, TxReport,
     TxScheduler,
 };
+use crate::time::MonoTime;
 
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
-use super::inputs::{LatestInputs, RxCounts, RxOutcome, RxSupervisor};
-use super::lockstep::{NoFaults, PlantFrameFilter};
-use super::outputs::port_values;
+use super::inputs::{RxCounts, RxOutcome, RxSupervisor};
+use super::lockstep::PlantFrameFilter;
 use super::timeouts::InputTimeouts;
+use super::transmit::{tx_plan_messages, PlantTx, TickTransmit, TransmitMode};
 
 /// How a real-time run ticks.
 #[derive(Debug, Clone)]
@@ -41,6 +39,8 @@ pub struct NodeConfig {
     /// How long before each deadline the physics thread stops sleeping and spins
     /// (`--spin-us`; `crate::rt::LoopConfig::spin`).
     pub spin: Duration,
+    /// Where the transmit schedule runs (`--transmit`).
+    pub transmit: TransmitMode,
 }
 
 impl NodeConfig {
@@ -50,6 +50,7 @@ impl NodeConfig {
             dt,
             rt_priority: None,
             spin: LoopConfig::default().spin,
+            transmit: TransmitMode::default(),
         }
     }
 }
@@ -71,93 +72,96 @@ pub struct NodeOutcome {
     pub last: OutputSnapshot,
 }
 
-/// The plant as the physics thread steps it (the bench's commands and timeouts included).
-struct HilPhysics {
-    core: PlantCore,
-}
-
-impl Physics for HilPhysics {
-    type Input = LatestInputs;
-    type Output = OutputSnapshot;
-
-    fn step(&mut self, input: &LatestInputs, dt: f64) {
-        // Frames carry CLOCK_MONOTONIC receive times (`crate::time`): the timeouts are
-        // judged on the same clock.
-        self.core.tick(input, MonoTime::now(), dt);
-    }
-
-    fn output(&self) -> OutputSnapshot {
-        self.core.snapshot()
-    }
-}
-
-/// Runs the plant node on `transport` until `stop` completes. Every published snapshot that is
-/// new at a transmission goes to `snapshots` (for a trace or a person watching); every frame
-/// received and sent goes to `log`.
-pub async fn run_node<T: Transport>(
-    bench: &Bench,
-    transport: T,
-    cfg: NodeConfig,
-    log: Option<LogHandle>,
-    snapshots: Option<mpsc::Sender<OutputSnapshot>>,
-    stop: impl Future<Output = ()>,
-) -> Result<NodeOutcome, String> {
-    run_node_filtered(
-        bench,
-        transport,
-        cfg,
-        log,
-        snapshots,
-        Arc::new(Mutex::new(NoFaults)),
-        stop,
-    )
-    .await
-}
-
-/// [`run_node`] with the plant's received and sent frames passed through `filter` (fault
-/// injection). The filter is shared by the receive task and the transmit schedule only; the
-/// physics thread never touches it.
-pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'static>(
+/// Runs the plant node on `transport` until `shutdown` is triggered, with the plant's received
+/// frames passed through `filter` (fault injection; shared by the receive task only, the
+/// physics thread never touches it). Every published snapshot that is new at a transmission
+/// goes to `snapshots` (for a trace or a person watching); every frame received and sent goes
+/// to `log`.
+pub async fn run_node<T: Transport, F: PlantFrameFilter + Send + 'static>(
     bench: &Bench,
     transport: T,
     cfg: NodeConfig,
     log: Option<LogHandle>,
     snapshots: Option<mpsc::Sender<OutputSnapshot>>,
     filter: Arc<Mutex<F>>,
-    stop: impl Future<Output = ()>,
+    shutdown: Shutdown,
 ) -> Result<NodeOutcome, String> {
     let (tx, mut rx) = transport.split();
     let start = MonoTime::now();
     let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, start);
     let core =
         PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy).map_err(|e| e.to_string())?;
-    let physics = HilPhysics { core };
-    let last = Arc::new(std::sync::Mutex::new(physics.output()));
-    let (mut input_w, input_r) = mailbox(LatestInputs::default());
-    let (output_w, mut output_r) = mailbox(Snapshot::initial(&physics));
+    let initial = core.output();
+    let (mut input_w, input_r) = mailbox(Default::default());
+    let (output_w, mut output_r) = mailbox(Snapshot::initial(&core));
     let loop_cfg = LoopConfig {
         rt_priority: cfg.rt_priority,
+        spin: cfg.spin,
         ..LoopConfig::with_dt(cfg.dt)
     };
-    let stop_flag = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let running = RealTimeLoop::spawn(loop_cfg, physics, input_r, output_w, Arc::clone(&stop_flag))
-        .map_err(|e| format!("cannot start the physics thread: {e}"))?;
-    let rt_refused = match running.rt_outcome() {
+    let dropped = Arc::new(AtomicU64::new(0));
+    let out = PlantTx::new(
+        bench,
+        tx.clone(),
+        log.clone(),
+        snapshots,
+        Arc::clone(&dropped),
+        initial,
+    );
+
+    // Transmit, in one of two places. On the tick: the physics thread runs the schedule
+    // after each tick. On a thread: its own small runtime and timerfd, one priority below
+    // the physics thread when `--rt-priority` is given, so that a flood of received frames
+    // keeping the receive task busy does not delay the plant's own messages.
+    let (physics, tx_thread) = match cfg.transmit {
+        TransmitMode::Tick => {
+            let hook = TickTransmit::new(out);
+            let running =
+                RealTimeLoop::spawn_with(loop_cfg, core, input_r, output_w, shutdown.clone(), hook)
+                    .map_err(|e| format!("cannot start the physics thread: {e}"))?;
+            (Running::Tick(running), None)
+        }
+        TransmitMode::Thread => {
+            let running = RealTimeLoop::spawn(loop_cfg, core, input_r, output_w, shutdown.clone())
+                .map_err(|e| format!("cannot start the physics thread: {e}"))?;
+            let scheduler = TxScheduler::new(tx_plan_messages(out.messages(), true))
+                .map_err(|e| e.to_string())?;
+            let tx_stop = shutdown.clone().wait_owned();
+            let tx_priority = cfg.rt_priority.map(|p| (p - 1).max(1));
+            let mut out = out;
+            let thread = std::thread::Builder::new()
+                .name("hillsim-tx".into())
+                .spawn(move || {
+                    if let Some(p) = tx_priority {
+                        if let Err(e) = crate::rt::request_realtime(p) {
+                            tracing::warn!("transmit thread stays at normal priority: {e}");
+                        }
+                    }
+                    let report = tokio::runtime::Builder::new_current_thread()
+                        .enable_all()
+                        .build()
+                        .and_then(|rt| {
+                            rt.block_on(scheduler.run(MonoTime::now(), tx_stop, |i, _ideal| {
+                                let polled = output_r.poll().latest.value;
+                                out.send(i, &polled)
+                            }))
+                        });
+                    report.map(|r| (r, out.last()))
+                })
+                .map_err(|e| format!("cannot start the transmit thread: {e}"))?;
+            (Running::Thread(running), Some(thread))
+        }
+    };
+    let rt_refused = match physics.rt_outcome() {
         Some(Err(e)) => Some(e.to_string()),
         _ => None,
     };
 
-    let (stop_tx, stop_rx) = watch::channel(false);
-    let stopped = |mut r: watch::Receiver<bool>| async move {
-        let _ = r.wait_for(|v| *v).await;
-    };
-    let dropped = Arc::new(AtomicU64::new(0));
-
     // Receive: supervise every frame, publish the latest accepted inputs.
     let mut sup = RxSupervisor::new(&bench.db, &bench.binding);
-    let rx_log = log.clone();
+    let rx_log = log;
     let rx_dropped = Arc::clone(&dropped);
-    let rx_stop = stopped(stop_rx.clone());
+    let rx_stop = shutdown.clone().wait_owned();
     let rx_filter = Arc::clone(&filter);
     let rx_task = tokio::spawn(async move {
         tokio::pin!(rx_stop);
@@ -187,7 +191,7 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
             }
             for f in &handed {
                 if sup.on_frame(f) == RxOutcome::Accepted {
-                    input_w.publish_at(*sup.latest(), MonoTime::from_nanos(f.t.as_nanos()));
+                    input_w.publish_at(*sup.latest(), f.t);
                 }
             }
             if !handed.is_empty() {
@@ -197,92 +201,28 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
         sup.counts()
     });
 
-    // Transmit: each message on its own schedule, from the latest snapshot.
-    let messages = bench.tx_messages();
-    let periodic: Vec<PeriodicMessage> = messages
-        .iter()
-        .enumerate()
-        .map(|(i, m)| PeriodicMessage {
-            name: m.bound.message().name.clone(),
-            period: Duration::from_nanos(m.period_ns),
-            // Messages of one period are spread 200 us apart rather than sent in a burst.
-            offset: Duration::from_micros(200 * i as u64),
-        })
-        .collect();
-    let scheduler = TxScheduler::new(periodic).map_err(|e| e.to_string())?;
-    let mut last_steps = u64::MAX;
-    let last_tx = Arc::clone(&last);
-    let tx_for_send = tx.clone();
-    let send = move |i: usize, _ideal: MonoTime| -> bool {
-        let polled = output_r.poll().latest.value;
-        let mut snap = polled.output;
-        snap.tick_overruns = polled.late_ticks;
-        snap.frames_dropped = dropped.load(Ordering::Relaxed);
-        if polled.steps != last_steps {
-            last_steps = polled.steps;
-            if let Some(s) = &snapshots {
-                let _ = s.send(snap);
-            }
+    shutdown.wait().await;
+    let rx_counts = rx_task.await.map_err(|e| e.to_string())?;
+    let (loop_report, tx_report, last) = match (physics, tx_thread) {
+        (Running::Tick(running), _) => {
+            let (loop_report, hook) = tokio::task::spawn_blocking(move || running.join_with_hook())
+                .await
+                .map_err(|e| e.to_string())?;
+            let (tx_report, last) = hook.finish();
+            (loop_report, tx_report, last)
         }
-        if let Ok(mut l) = last_tx.lock() {
-            *l = snap;
-        }
-        let values = port_values(&snap);
-        let mut data = [0u8; 64];
-        let m = &messages[i].bound;
-        let len = m.encode_array(&mut data, &values);
-        let Some(frame) = Frame::new(m.message().id, &data[..len], m.message().is_fd).ok() else {
-            return false;
-        };
-        match tx_for_send.send(&frame) {
-            Ok(t) => {
-                if let Some(l) = &log {
-                    l.frame(t, &frame);
-                }
-                true
-            }
-            Err(_) => false,
+        (Running::Thread(running), thread) => {
+            let (tx_report, last) = thread
+                .ok_or("the transmit thread was not started")?
+                .join()
+                .map_err(|_| "the transmit thread panicked".to_string())?
+                .map_err(|e| e.to_string())?;
+            let loop_report = tokio::task::spawn_blocking(move || running.join())
+                .await
+                .map_err(|e| e.to_string())?;
+            (loop_report, tx_report, last)
         }
     };
-    // The transmit schedule runs on a thread of its own (with its own small runtime), one
-    // priority below the physics thread when `--rt-priority` is given: a flood of received
-    // frames keeps the receive task busy, and must not delay the plant's own messages.
-    let tx_stop = stopped(stop_rx.clone());
-    let tx_priority = cfg.rt_priority.map(|p| (p - 1).max(1));
-    let (tx_done, tx_task) = tokio::sync::oneshot::channel();
-    let tx_thread = std::thread::Builder::new()
-        .name("hillsim-tx".into())
-        .spawn(move || {
-            if let Some(p) = tx_priority {
-                if let Err(e) = crate::rt::request_realtime(p) {
-                    tracing::warn!("transmit thread stays at normal priority: {e}");
-                }
-            }
-            let report = match tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-            {
-                Ok(rt) => rt.block_on(scheduler.run(MonoTime::now(), tx_stop, send)),
-                Err(e) => Err(e),
-            };
-            let _ = tx_done.send(report);
-        })
-        .map_err(|e| format!("cannot start the transmit thread: {e}"))?;
-
-    stop.await;
-    let _ = stop_tx.send(true);
-    let tx_report = tx_task
-        .await
-        .map_err(|_| "the transmit thread ended without a report".to_string())?
-        .map_err(|e| e.to_string())?;
-    let _ = tx_thread.join();
-    let rx_counts = rx_task.await.map_err(|e| e.to_string())?;
-    let loop_report = tokio::task::spawn_blocking(move || running.stop_and_join())
-        .await
-        .map_err(|e| e.to_string())?;
-    let last = *last
-        .lock()
-        .map_err(|_| "transmit task panicked".to_string())?;
     Ok(NodeOutcome {
         loop_report,
         tx: tx_report,
@@ -291,4 +231,19 @@ pub async fn run_node_filtered<T: Transport, F: PlantFrameFilter + Send + 'stati
         rt_refused,
         last,
     })
+}
+
+/// The physics thread, with the transmit schedule on it or not.
+enum Running<T: CanTx + 'static> {
+    Tick(crate::rt::RunningLoop<TickTransmit<T>>),
+    Thread(crate::rt::RunningLoop),
+}
+
+impl<T: CanTx + 'static> Running<T> {
+    fn rt_outcome(&self) -> Option<&Result<(), crate::rt::RtError>> {
+        match self {
+            Running::Tick(r) => r.rt_outcome(),
+            Running::Thread(r) => r.rt_outcome(),
+        }
+    }
 }

@@ -1,11 +1,13 @@
-//! The real-time core (issue 4, items 2 and 8): the physics thread ticking on absolute
-//! deadlines, `--rt-priority`, the latest-value mailboxes to and from the tokio I/O side, the
-//! periodic-transmit scheduler, and the measurements of all of them.
+//! The real-time core: the physics thread ticking on absolute deadlines, `--rt-priority`, the
+//! latest-value mailboxes to and from the tokio I/O side, the one periodic schedule
+//! ([`Periodic`], [`TxPlan`]) and where it runs (after each tick, [`AfterTick`], or on its own
+//! timer, [`TxScheduler`]), the run's [`Shutdown`], and the measurements of all of them.
 //!
-//! Owns time and scheduling. It must not know of CAN, frames or DBC files: the I/O side
-//! decodes frames into [`PlantInputs`] and publishes them in a mailbox, reads [`Snapshot`]s of
-//! [`PlantReport`] from the other mailbox, and gives the [`TxScheduler`] a closure that encodes
-//! and sends a frame. The physics thread never blocks on the I/O side.
+//! Owns scheduling (time itself is `crate::time`). It must not know of CAN, frames or DBC
+//! files: the I/O side decodes frames into the [`Physics`]' input and publishes it in a
+//! mailbox, reads [`Snapshot`]s of its output from the other mailbox, and gives the transmit
+//! schedule a closure that encodes and sends a frame. The physics thread never blocks on the
+//! I/O side.
 //!
 //! # Ticking
 //!
@@ -43,20 +45,31 @@
 //! # Example
 //!
 //! ```no_run
-//! use std::sync::{atomic::AtomicBool, Arc};
-//! use hillsim::plant::{Plant, VehicleParams};
-//! use hillsim::rt::{mailbox, LoopConfig, PlantInputs, PlantPhysics, RealTimeLoop, Snapshot};
+//! use hillsim::rt::{mailbox, LoopConfig, Physics, RealTimeLoop, Shutdown, Snapshot};
+//! use hillsim::time::MonoTime;
 //!
-//! let plant = PlantPhysics::new(Plant::new(VehicleParams::default()).unwrap());
-//! let (mut input_tx, input_rx) = mailbox(PlantInputs::default());
-//! let (output_tx, mut output_rx) = mailbox::<Snapshot<_>>(Snapshot::initial(&plant));
+//! /// Integrates its input.
+//! struct Integrator(f64);
+//! impl Physics for Integrator {
+//!     type Input = f64;
+//!     type Output = f64;
+//!     fn step(&mut self, input: &f64, _now: MonoTime, dt: f64) {
+//!         self.0 += input * dt;
+//!     }
+//!     fn output(&self) -> f64 {
+//!         self.0
+//!     }
+//! }
+//!
+//! let physics = Integrator(0.0);
+//! let (mut input_tx, input_rx) = mailbox(0.0);
+//! let (output_tx, mut output_rx) = mailbox::<Snapshot<_>>(Snapshot::initial(&physics));
 //! let cfg = LoopConfig { rt_priority: Some(80), ..LoopConfig::default() };
-//! let stop = Arc::new(AtomicBool::new(false));
-//! let running = RealTimeLoop::spawn(cfg, plant, input_rx, output_tx, stop).unwrap();
+//! let running = RealTimeLoop::spawn(cfg, physics, input_rx, output_tx, Shutdown::new()).unwrap();
 //! if let Some(Err(e)) = running.rt_outcome() {
 //!     eprintln!("warning: {e}");
 //! }
-//! input_tx.publish(PlantInputs::default()); // from the receive task
+//! input_tx.publish(1.0); // from the receive task
 //! let latest = output_rx.poll().latest.value; // from the transmit closure
 //! let report = running.stop_and_join();
 //! println!("ticks {} late {} lateness {}", report.ticks, report.late_ticks,
@@ -66,19 +79,23 @@
 
 pub mod histogram;
 pub mod mailbox;
+pub mod periodic;
 pub mod physics;
 pub mod priority;
 pub mod realtime;
 pub mod schedule;
+pub mod shutdown;
 pub mod transmit;
 pub mod virtual_time;
 
 pub use histogram::{LatencyHistogram, Percentiles};
 pub use mailbox::{mailbox, MailboxReader, MailboxWriter, Polled, Stamped};
-pub use physics::{Command, Physics, PlantInputs, PlantPhysics, PlantReport};
+pub use periodic::{Due, Periodic};
+pub use physics::Physics;
 pub use priority::{current_policy, request_realtime, RtError};
-pub use realtime::{RealTimeLoop, RunningLoop};
+pub use realtime::{AfterTick, RealTimeLoop, RunningLoop};
 pub use schedule::{LoopConfig, LoopReport, Snapshot, TickLoop};
+pub use shutdown::Shutdown;
 pub use transmit::{
     PeriodicMessage, PreciseTimer, TxError, TxMessageReport, TxPlan, TxReport, TxScheduler,
 };

@@ -186,8 +186,21 @@ impl<C: Clock, P: Physics> TickLoop<C, P> {
         inputs: MailboxReader<P::Input>,
         outputs: MailboxWriter<Snapshot<P::Output>>,
     ) -> Self {
+        let first = clock.now().plus_ns(duration_ns(cfg.dt).max(1));
+        Self::with_first_deadline(cfg, clock, first, physics, inputs, outputs)
+    }
+
+    /// A loop whose first deadline is `first` (lock-step runs tick at `0, dt, 2 dt, ...`).
+    pub fn with_first_deadline(
+        cfg: LoopConfig,
+        clock: C,
+        first: MonoTime,
+        physics: P,
+        inputs: MailboxReader<P::Input>,
+        outputs: MailboxWriter<Snapshot<P::Output>>,
+    ) -> Self {
         let dt_ns = duration_ns(cfg.dt).max(1);
-        let start = clock.now().plus_ns(dt_ns);
+        let start = first;
         TickLoop {
             dt_s: cfg.dt.as_secs_f64(),
             report: LoopReport {
@@ -270,15 +283,15 @@ impl<C: Clock, P: Physics> TickLoop<C, P> {
         }
 
         let polled = self.inputs.poll();
+        let read_at = self.clock.now();
         if polled.fresh {
-            let read_at = self.clock.now();
             self.report
                 .apply_latency
                 .record(read_at.saturating_since(polled.latest.arrival));
             self.report.inputs_applied += 1;
             self.report.inputs_overwritten += polled.overwritten;
         }
-        self.physics.step(&polled.latest.value, self.dt_s);
+        self.physics.step(&polled.latest.value, read_at, self.dt_s);
         self.report.ticks += 1;
         self.next = index + 1;
 

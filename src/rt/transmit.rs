@@ -28,7 +28,8 @@ use tokio::io::unix::AsyncFd;
 use tokio::io::Interest;
 
 use super::histogram::LatencyHistogram;
-use crate::time::{duration_ns, Clock, MonoTime, MonotonicClock};
+use super::periodic::Periodic;
+use crate::time::{Clock, MonoTime, MonotonicClock};
 
 /// A one-shot absolute timer on `CLOCK_MONOTONIC` for tokio, with nanosecond resolution.
 pub struct PreciseTimer {
@@ -133,28 +134,12 @@ pub enum TxError {
     },
 }
 
-/// The schedule itself, without a clock of its own: which message is due when, the skipping
-/// of missed periods and the accounting. [`TxScheduler`] drives it on `CLOCK_MONOTONIC` from
-/// tokio; a lock-step (`--fast`) runner drives it from virtual time with [`TxPlan::fire_due`]
-/// after each tick.
+/// The plant's transmit schedule, without a clock of its own: one [`Periodic`] per message
+/// and the accounting. [`TxScheduler`] drives it on `CLOCK_MONOTONIC` from a tokio task of its
+/// own (`--transmit thread`); the tick loop drives it right after each tick
+/// (`--transmit tick`, and lock-step in virtual time) with [`TxPlan::fire_due`].
 pub struct TxPlan {
-    start: MonoTime,
-    slots: Vec<Slot>,
-}
-
-struct Slot {
-    period_ns: u64,
-    offset_ns: u64,
-    next: u64,
-    report: TxMessageReport,
-}
-
-impl Slot {
-    fn ideal(&self, start: MonoTime, k: u64) -> MonoTime {
-        start
-            .plus_ns(self.offset_ns)
-            .plus_ns(k.saturating_mul(self.period_ns))
-    }
+    slots: Vec<(Periodic, TxMessageReport)>,
 }
 
 impl TxPlan {
@@ -167,11 +152,9 @@ impl TxPlan {
                 if m.period.is_zero() {
                     return Err(TxError::ZeroPeriod { name: m.name });
                 }
-                Ok(Slot {
-                    period_ns: duration_ns(m.period),
-                    offset_ns: duration_ns(m.offset),
-                    next: 0,
-                    report: TxMessageReport {
+                Ok((
+                    Periodic::starting_at(m.period, m.offset, start),
+                    TxMessageReport {
                         name: m.name,
                         period: m.period,
                         sent: 0,
@@ -179,55 +162,52 @@ impl TxPlan {
                         skipped: 0,
                         period_error: LatencyHistogram::new(),
                     },
-                })
+                ))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        Ok(TxPlan { start, slots })
+        Ok(TxPlan { slots })
     }
 
     /// The earliest instant at which a message is due; `None` without messages.
     pub fn next_due(&self) -> Option<MonoTime> {
-        self.slots.iter().map(|s| s.ideal(self.start, s.next)).min()
+        self.slots.iter().filter_map(|(p, _)| p.next_due()).min()
     }
 
     /// Sends every message due at `clock.now()`: `send(i, ideal)` returns whether the frame
     /// went out. A message more than a period late skips the missed periods (counted) and is
     /// sent once, for the latest. The period error is `clock.now()` at the call minus `ideal`.
-    pub fn fire_due<C: Clock>(&mut self, clock: &C, mut send: impl FnMut(usize, MonoTime) -> bool) {
-        for (i, slot) in self.slots.iter_mut().enumerate() {
-            let now = clock.now();
-            if now < slot.ideal(self.start, slot.next) {
+    pub fn fire_due<C: Clock + ?Sized>(
+        &mut self,
+        clock: &C,
+        mut send: impl FnMut(usize, MonoTime) -> bool,
+    ) {
+        for (i, (periodic, report)) in self.slots.iter_mut().enumerate() {
+            let Some(due) = periodic.poll(clock.now()) else {
                 continue;
-            }
-            let latest = now.saturating_since(slot.ideal(self.start, 0)) / slot.period_ns;
-            if latest > slot.next {
-                slot.report.skipped += latest - slot.next;
-                slot.next = latest;
-            }
-            let ideal = slot.ideal(self.start, slot.next);
-            slot.report
+            };
+            report.skipped += due.skipped;
+            report
                 .period_error
-                .record_signed(clock.now().signed_since(ideal));
-            if send(i, ideal) {
-                slot.report.sent += 1;
+                .record_signed(clock.now().signed_since(due.ideal));
+            if send(i, due.ideal) {
+                report.sent += 1;
             } else {
-                slot.report.failed += 1;
+                report.failed += 1;
             }
-            slot.next += 1;
         }
     }
 
     /// The account so far.
     pub fn report(&self) -> TxReport {
         TxReport {
-            messages: self.slots.iter().map(|s| s.report.clone()).collect(),
+            messages: self.slots.iter().map(|(_, r)| r.clone()).collect(),
         }
     }
 
     /// Ends the plan and hands back its account.
     pub fn into_report(self) -> TxReport {
         TxReport {
-            messages: self.slots.into_iter().map(|s| s.report).collect(),
+            messages: self.slots.into_iter().map(|(_, r)| r).collect(),
         }
     }
 }

@@ -13,10 +13,7 @@ use crate::time::MonoTime;
 use std::sync::{mpsc, Arc, Mutex};
 use std::time::Duration;
 
-use tokio::sync::watch;
-
 use crate::bus::{CanRx, SocketCanBus, SocketCanConfig};
-use crate::ecu::task::run_ecu;
 use crate::plant::Plant;
 use crate::sim::Sample;
 use crate::testing::record::TestRecord;
@@ -26,7 +23,8 @@ use super::record_of::{builtin_brake_of, engine_of, message_timings, sample_of, 
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
 use crate::node::faults::FaultInjector;
-use crate::node::realtime::{run_node_filtered, NodeConfig};
+use crate::node::realtime::NodeConfig;
+use crate::node::session::{io_runtime, Session};
 
 fn open(iface: &str) -> Result<SocketCanBus, String> {
     SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
@@ -71,11 +69,7 @@ pub fn record_bus(
         _ => None,
     };
     let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
-    let runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .map_err(|e| format!("cannot start the I/O runtime: {e}"))?;
+    let runtime = io_runtime()?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
     let brake_id = bench
         .binding
@@ -115,11 +109,11 @@ pub fn record_bus(
             .map_err(|e| format!("{where_}: {e}"))?
             .with_origin(start);
         let injector = Arc::new(Mutex::new(injector));
-        let (stop_tx, stop_rx) = watch::channel(false);
-        let stopped = |mut r: watch::Receiver<bool>| async move {
-            let _ = r.wait_for(|v| *v).await;
-        };
-        let monitor_stop = stopped(stop_rx.clone());
+        let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
+        let mut session = Session::new(&bench, cfg)
+            .snapshots(snap_tx)
+            .filter(Arc::clone(&injector));
+        let monitor_stop = session.shutdown().wait_owned();
         let monitor_task = tokio::spawn(async move {
             let mut arrivals = Arrivals::new();
             tokio::pin!(monitor_stop);
@@ -136,31 +130,12 @@ pub fn record_bus(
             }
             arrivals
         });
-        let brake_task = match builtin {
-            Some(b) => {
-                let bus = open(iface)?;
-                Some(tokio::spawn(run_ecu(b, bus, stopped(stop_rx.clone()))))
-            }
-            None => None,
-        };
-        let engine_task = tokio::spawn(run_ecu(engine, engine_bus, stopped(stop_rx.clone())));
-        let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
-        let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
-        let outcome = run_node_filtered(
-            &bench,
-            plant_bus,
-            cfg,
-            None,
-            Some(snap_tx),
-            Arc::clone(&injector),
-            stop,
-        )
-        .await;
-        let _ = stop_tx.send(true);
-        let _ = engine_task.await;
-        if let Some(t) = brake_task {
-            let _ = t.await;
+        if let Some(b) = builtin {
+            session = session.ecu(b, open(iface)?);
         }
+        let session = session.ecu(engine, engine_bus);
+        let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
+        let outcome = session.run(plant_bus, stop).await;
         let arrivals = monitor_task.await.map_err(|e| e.to_string())?;
         let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
         outcome.map(|o| (o, arrivals, firings))

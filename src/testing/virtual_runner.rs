@@ -7,7 +7,7 @@
 //! samples every tick, arrival times of every message on the bus, the faults that fired. It
 //! must not judge: `crate::testing::evaluate` does.
 
-use crate::ecu::Ecu;
+use crate::ecu::EcuNode;
 use crate::plant::Plant;
 use crate::sim::Sample;
 use crate::testing::record::TestRecord;
@@ -36,7 +36,7 @@ pub fn record_virtual(
     let mut injector =
         FaultInjector::new(&bench.db, &ts.faults, ts.seed).map_err(|e| format!("{where_}: {e}"))?;
     let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
-    let mut ecus: Vec<Box<dyn Ecu>> = vec![Box::new(engine), Box::new(brake)];
+    let mut ecus: Vec<Box<dyn EcuNode>> = vec![Box::new(engine), Box::new(brake)];
     let cfg = LockstepConfig {
         dt_s: ts.dt_s,
         duration_s: ts.duration_s,

@@ -10,14 +10,14 @@ use hillsim::bus::{Frame, TimestampedFrame};
 use hillsim::codec::CanId;
 use hillsim::config::{load_scenario, Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
-use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
+use hillsim::ecu::{BrakeEcu, EcuNode, EngineEcu};
 use hillsim::node::bench::Bench;
 use hillsim::node::inputs::{RxOutcome, RxSupervisor};
 use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
 use hillsim::plant::{Phase, VehicleParams};
 use hillsim::sim::run_scenario;
 
-fn ecus(bench: &Bench) -> Vec<Box<dyn Ecu>> {
+fn ecus(bench: &Bench) -> Vec<Box<dyn EcuNode>> {
     let ramp = Table::new(vec![(0.0, 0.0), (10.0, 9_000.0)]).unwrap();
     vec![
         Box::new(

@@ -9,8 +9,10 @@ use std::time::Duration;
 use hillsim::bus::{CanRx, CanTx, Frame, VirtualBus};
 use hillsim::codec::CanId;
 use hillsim::node::bench::Bench;
-use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::realtime::NodeConfig;
+use hillsim::node::session::Session;
 use hillsim::node::telemetry::telemetry_json;
+use hillsim::node::transmit::TransmitMode;
 use hillsim::plant::VehicleParams;
 
 fn brake_frame(bar: f64, counter: u8) -> Frame {
@@ -24,7 +26,16 @@ fn brake_frame(bar: f64, counter: u8) -> Frame {
 }
 
 #[test]
-fn node_publishes_supervises_and_flags_timeouts() {
+fn node_publishes_supervises_and_flags_timeouts_transmitting_on_the_tick() {
+    node_publishes_supervises_and_flags_timeouts(TransmitMode::Tick);
+}
+
+#[test]
+fn node_publishes_supervises_and_flags_timeouts_transmitting_from_a_thread() {
+    node_publishes_supervises_and_flags_timeouts(TransmitMode::Thread);
+}
+
+fn node_publishes_supervises_and_flags_timeouts(transmit: TransmitMode) {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -35,17 +46,14 @@ fn node_publishes_supervises_and_flags_timeouts() {
         let plant = bus.node("plant");
         let mut ecu = bus.node("brake");
         let bench = Bench::builtin(VehicleParams::default());
-        let cfg = NodeConfig::with_dt(Duration::from_millis(1));
+        let cfg = NodeConfig {
+            transmit,
+            ..NodeConfig::with_dt(Duration::from_millis(1))
+        };
         let node = tokio::spawn(async move {
-            run_node(
-                &bench,
-                plant,
-                cfg,
-                None,
-                None,
-                tokio::time::sleep(Duration::from_millis(1500)),
-            )
-            .await
+            Session::new(&bench, cfg)
+                .run(plant, tokio::time::sleep(Duration::from_millis(1500)))
+                .await
         });
         // A brake ECU for 0.5 s (holding 3 bar), then silent; plus malformed frames.
         for i in 0..50u8 {

@@ -3,16 +3,16 @@
 //! loose (a loaded CI machine must not flake); the figures are measured by
 //! `scripts/bench-timing.sh`.
 
-use std::sync::atomic::AtomicBool;
-
 use hillsim::time::{MonoTime, MonotonicClock};
-use std::sync::Arc;
 use std::time::Duration;
 
-use hillsim::plant::{Drive, Plant, VehicleParams};
-use hillsim::rt::{
-    mailbox, LoopConfig, Physics, PlantInputs, PlantPhysics, RealTimeLoop, Snapshot, TickLoop,
-};
+use hillsim::node::bench::Bench;
+use hillsim::node::core::PlantCore;
+use hillsim::node::inputs::LatestInputs;
+use hillsim::node::timeouts::{InputTimeouts, TimeoutPolicy};
+use hillsim::plant::drivetrain::transmission_torque;
+use hillsim::plant::VehicleParams;
+use hillsim::rt::{mailbox, LoopConfig, Physics, RealTimeLoop, Shutdown, Snapshot, TickLoop};
 
 /// Records the time of each step into storage allocated up front.
 struct Recorder {
@@ -31,7 +31,7 @@ impl Physics for Recorder {
     type Input = u64;
     type Output = usize;
 
-    fn step(&mut self, _input: &u64, _dt: f64) {
+    fn step(&mut self, _input: &u64, _now: MonoTime, _dt: f64) {
         if self.times.len() < self.times.capacity() {
             self.times.push(MonoTime::now());
         }
@@ -56,8 +56,7 @@ fn the_thread_ends_at_its_last_absolute_deadline() {
         ..LoopConfig::with_dt(Duration::from_micros(500))
     };
     let t0 = MonoTime::now();
-    let running = RealTimeLoop::spawn(cfg, physics, rx, otx, Arc::new(AtomicBool::new(false)))
-        .expect("spawn");
+    let running = RealTimeLoop::spawn(cfg, physics, rx, otx, Shutdown::new()).expect("spawn");
     assert!(running.rt_outcome().is_none(), "no priority was asked for");
     let report = running.join();
     let elapsed = MonoTime::now().saturating_since(t0);
@@ -123,16 +122,28 @@ fn wake_times_stay_on_the_grid() {
     }
 }
 
+/// The plant core of the bench, as the physics thread steps it.
+fn plant_core() -> PlantCore {
+    let bench = Bench::builtin(VehicleParams::default());
+    let timeouts = InputTimeouts::new(&bench.db, &bench.binding, 1e6, MonoTime::now());
+    PlantCore::new(bench.vehicle, timeouts, TimeoutPolicy::HoldLast).unwrap()
+}
+
 #[test]
 fn plant_inputs_reach_the_plant_through_the_mailbox() {
-    let plant = PlantPhysics::new(Plant::new(VehicleParams::default()).unwrap());
-    let (mut tx, rx) = mailbox(PlantInputs::default());
+    let plant = plant_core();
+    let (mut tx, rx) = mailbox(LatestInputs::default());
     let (otx, mut orx) = mailbox(Snapshot::initial(&plant));
-    let stop = Arc::new(AtomicBool::new(false));
-    let running = RealTimeLoop::spawn(LoopConfig::default(), plant, rx, otx, stop).unwrap();
-    let mut inp = PlantInputs::default();
-    inp.inputs.drive = Drive::Wheel(9_500.0);
-    tx.publish(inp);
+    let running =
+        RealTimeLoop::spawn(LoopConfig::default(), plant, rx, otx, Shutdown::new()).unwrap();
+    let now = MonoTime::now();
+    tx.publish(LatestInputs {
+        engine_torque: transmission_torque(&VehicleParams::default(), 9_500.0),
+        torque_at: Some(now),
+        brake_pressure: 0.0,
+        brake_at: Some(now),
+        ..LatestInputs::default()
+    });
     std::thread::sleep(Duration::from_millis(300));
     let s = orx.poll().latest.value;
     let report = running.stop_and_join();

@@ -5,10 +5,13 @@ use std::time::Duration;
 
 use hillsim::time::{MonoTime, VirtualClock};
 
-use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
-use hillsim::rt::{
-    mailbox, Command, LoopConfig, Physics, PlantInputs, PlantPhysics, Snapshot, VirtualLoop,
-};
+use hillsim::node::bench::Bench;
+use hillsim::node::core::PlantCore;
+use hillsim::node::inputs::{BenchCommand, LatestInputs};
+use hillsim::node::timeouts::{InputTimeouts, TimeoutPolicy};
+use hillsim::plant::drivetrain::transmission_torque;
+use hillsim::plant::VehicleParams;
+use hillsim::rt::{mailbox, LoopConfig, Physics, Snapshot, VirtualLoop};
 
 const MS: u64 = 1_000_000;
 
@@ -24,7 +27,7 @@ impl Physics for SlowAt {
     type Input = u64;
     type Output = (u64, u64);
 
-    fn step(&mut self, input: &u64, _dt: f64) {
+    fn step(&mut self, input: &u64, _now: MonoTime, _dt: f64) {
         self.steps += 1;
         self.last_input = *input;
         for (at, d) in &self.slow {
@@ -188,10 +191,12 @@ fn an_input_published_between_ticks_is_applied_by_the_next_tick() {
     );
 }
 
-/// A scripted run of the real plant with torque, brake and commands through the mailbox.
+/// A scripted run of the real plant core with torque, brake and commands through the mailbox.
 fn scripted_run() -> Vec<String> {
-    let plant = PlantPhysics::new(Plant::new(VehicleParams::default()).unwrap());
-    let (mut tx, rx) = mailbox(PlantInputs::default());
+    let bench = Bench::builtin(VehicleParams::default());
+    let timeouts = InputTimeouts::new(&bench.db, &bench.binding, 1e6, MonoTime::ZERO);
+    let plant = PlantCore::new(bench.vehicle.clone(), timeouts, TimeoutPolicy::HoldLast).unwrap();
+    let (mut tx, rx) = mailbox(LatestInputs::default());
     let (otx, mut orx) = mailbox(Snapshot::initial(&plant));
     let cfg = LoopConfig {
         max_ticks: Some(6_000),
@@ -203,21 +208,22 @@ fn scripted_run() -> Vec<String> {
     while !vl.finished() {
         if k.is_multiple_of(10) {
             let t = k as f64 * 1e-3;
-            let mut inp = PlantInputs {
-                inputs: Inputs {
-                    drive: Drive::Wheel((t * 2_000.0).min(9_500.0)),
-                    brake_pressure_bar: if t < 3.0 { 3.0 } else { 0.0 },
-                },
-                ..PlantInputs::default()
+            let now = vl.now();
+            let mut inp = LatestInputs {
+                engine_torque: transmission_torque(&bench.vehicle, (t * 2_000.0).min(9_500.0)),
+                torque_at: Some(now),
+                brake_pressure: if t < 3.0 { 3.0 } else { 0.0 },
+                brake_at: Some(now),
+                ..LatestInputs::default()
             };
             if (4.0..4.1).contains(&t) {
-                inp.command = Command::Pause;
+                inp.command = BenchCommand::Pause;
                 inp.command_seq = 1;
             } else if t >= 4.1 {
-                inp.command = Command::Resume;
+                inp.command = BenchCommand::Resume;
                 inp.command_seq = 2;
             }
-            tx.publish_at(inp, vl.now());
+            tx.publish_at(inp, now);
         }
         vl.tick();
         trace.push(format!("{:?}", orx.poll().latest.value));
@@ -230,7 +236,7 @@ fn scripted_run() -> Vec<String> {
         last.outputs.x
     );
     assert!(!last.paused);
-    assert_eq!(last.commands_applied, 2);
+    assert_eq!(last.ticks, 6_000);
     // 100 ms paused: plant time is 0.1 s behind the tick count.
     assert!(
         (last.outputs.t - 5.9).abs() < 1e-9,
