@@ -112,14 +112,15 @@ pub struct SocketCanInfo {
 /// Whether this kernel has SocketCAN (a raw CAN socket can be created). `false` on a kernel
 /// without `CONFIG_CAN`, where `socket(AF_CAN)` fails with errno 97.
 pub fn socketcan_available() -> bool {
-    // SAFETY: plain socket(2) call; the descriptor, if any, is closed right away.
-    let fd = unsafe { libc::socket(libc::AF_CAN, libc::SOCK_RAW, libc::CAN_RAW) };
-    if fd < 0 {
-        return false;
-    }
-    // SAFETY: `fd` is a descriptor we own.
-    unsafe { libc::close(fd) };
-    true
+    use nix::sys::socket::{socket, AddressFamily, SockFlag, SockProtocol, SockType};
+    // The descriptor, if any, is an `OwnedFd`, closed when dropped right here.
+    socket(
+        AddressFamily::Can,
+        SockType::Raw,
+        SockFlag::SOCK_CLOEXEC,
+        SockProtocol::CanRaw,
+    )
+    .is_ok()
 }
 
 /// An open SocketCAN interface: both halves. Use it directly, or [`split`](super::Transport::split) it.
@@ -445,7 +446,8 @@ fn configure<S: SocketOptions>(sock: &S, cfg: &SocketCanConfig) -> io::Result<So
     })
 }
 
-/// `SO_RCVBUF` as the kernel reports it.
+/// `SO_RCVBUF` as the kernel reports it (through the raw descriptor: the tokio socket of
+/// `socketcan` offers no `AsFd` for nix's `getsockopt`).
 fn rcvbuf(fd: std::os::fd::RawFd) -> io::Result<usize> {
     let mut value: libc::c_int = 0;
     get_socket_option(fd, libc::SO_RCVBUF, &mut value)?;

@@ -2,11 +2,13 @@
 //!
 //! Owns [`request_realtime`], its typed [`RtError`] and [`current_policy`]. It must not decide
 //! what happens when the request is refused: it says plainly why (EPERM, the limit that
-//! applies, and what to change) and the caller warns or stops. Uses libc directly for
-//! `pthread_setschedparam` (nix has no binding for it) and nix for `mlockall`.
+//! applies, and what to change) and the caller warns or stops. Uses libc directly only where
+//! nix has no binding (`sched_get_priority_min/max`, `pthread_setschedparam`,
+//! `pthread_getschedparam`) and nix for `mlockall` and `getrlimit`.
 
 use nix::errno::Errno;
 use nix::sys::mman::{mlockall, MlockAllFlags};
+use nix::sys::resource::{getrlimit, Resource};
 
 /// Why the real-time request was not granted.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -75,7 +77,8 @@ impl RtError {
 /// SCHED_FIFO is granted and the memory lock is not, the thread stays on SCHED_FIFO and
 /// [`RtError::MemoryLock`] says so.
 pub fn request_realtime(priority: i32) -> Result<(), RtError> {
-    // SAFETY: plain queries of constants.
+    // SAFETY: sched_get_priority_min/max take a policy by value and touch no memory; nix has
+    // no binding for them.
     let (min, max) = unsafe {
         (
             libc::sched_get_priority_min(libc::SCHED_FIFO),
@@ -88,14 +91,15 @@ pub fn request_realtime(priority: i32) -> Result<(), RtError> {
     let param = libc::sched_param {
         sched_priority: priority,
     };
-    // SAFETY: `pthread_self()` is the calling thread; `param` lives across the call.
+    // SAFETY: `pthread_self()` is the calling thread; `param` is a valid sched_param that
+    // lives across the call, which only reads it. nix has no binding for pthread_setschedparam.
     let rc = unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) };
     if rc != 0 {
         let errno = Errno::from_raw(rc);
         return Err(if errno == Errno::EPERM {
             RtError::SchedulerNotPermitted {
                 priority,
-                rlimit: soft_limit(libc::RLIMIT_RTPRIO),
+                rlimit: soft_limit(Resource::RLIMIT_RTPRIO),
             }
         } else {
             RtError::Scheduler { priority, errno }
@@ -105,7 +109,7 @@ pub fn request_realtime(priority: i32) -> Result<(), RtError> {
         RtError::MemoryLock {
             priority,
             errno,
-            rlimit: soft_limit(libc::RLIMIT_MEMLOCK),
+            rlimit: soft_limit(Resource::RLIMIT_MEMLOCK),
         }
     })
 }
@@ -114,24 +118,17 @@ pub fn request_realtime(priority: i32) -> Result<(), RtError> {
 pub fn current_policy() -> (i32, i32) {
     let mut policy = 0;
     let mut param = libc::sched_param { sched_priority: 0 };
-    // SAFETY: both out-pointers are valid for the call.
+    // SAFETY: `policy` and `param` are valid, writable out-pointers for the duration of the
+    // call; `pthread_self()` is the calling thread. nix has no binding for it.
     unsafe { libc::pthread_getschedparam(libc::pthread_self(), &mut policy, &mut param) };
     (policy, param.sched_priority)
 }
 
 /// The soft limit of `resource` as text.
-fn soft_limit(resource: libc::__rlimit_resource_t) -> String {
-    let mut lim = libc::rlimit {
-        rlim_cur: 0,
-        rlim_max: 0,
-    };
-    // SAFETY: `lim` is a valid out-pointer.
-    if unsafe { libc::getrlimit(resource, &mut lim) } != 0 {
-        return "unknown".into();
-    }
-    if lim.rlim_cur == libc::RLIM_INFINITY {
-        "unlimited".into()
-    } else {
-        lim.rlim_cur.to_string()
+fn soft_limit(resource: Resource) -> String {
+    match getrlimit(resource) {
+        Err(_) => "unknown".into(),
+        Ok((soft, _)) if soft == libc::RLIM_INFINITY => "unlimited".into(),
+        Ok((soft, _)) => soft.to_string(),
     }
 }

@@ -54,7 +54,8 @@ impl PreciseTimer {
         )
         .map_err(io::Error::from)?;
         // SAFETY: `OwnedTimer` owns the descriptor and always returns the same one; it is
-        // closed only when the `AsyncFd` (and with it the `TimerFd`) is dropped.
+        // closed only when the `AsyncFd` (and with it the `TimerFd`) is dropped. (tokio's safe
+        // `with_interest` is deprecated as unsound; nix has nothing to register it with.)
         let fd = unsafe { AsyncFd::register_with_interest(OwnedTimer(tfd), Interest::READABLE) }?;
         Ok(PreciseTimer { fd })
     }

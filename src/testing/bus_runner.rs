@@ -32,11 +32,8 @@ fn open(iface: &str) -> Result<SocketCanBus, String> {
 
 /// Stops a spawned ECU: SIGTERM, then SIGKILL after a second.
 fn stop_child(mut child: Child) {
-    let pid = child.id() as libc::pid_t;
-    // SAFETY: kill(2) on the child's own pid.
-    unsafe {
-        libc::kill(pid, libc::SIGTERM);
-    }
+    let pid = nix::unistd::Pid::from_raw(child.id() as libc::pid_t);
+    let _ = nix::sys::signal::kill(pid, nix::sys::signal::Signal::SIGTERM);
     for _ in 0..20 {
         if let Ok(Some(_)) = child.try_wait() {
             return;
