@@ -1,4 +1,4 @@
-//! Timing benchmark driver for `scripts/bench-timing.sh` (issue 4, item 8).
+//! Timing benchmark driver for `scripts/bench-timing.sh` (tick lateness, input latency, period error).
 //!
 //! `rt_timing physics --seconds N [--rt-priority P] [--transmit tick|thread]` runs the plant
 //! node exactly as `hillsim run` does (`hillsim::node::session`), on the in-process bus: the

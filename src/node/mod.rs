@@ -1,6 +1,7 @@
 //! The plant on a CAN bus: supervision of received frames, input timeouts and their policy,
-//! the bench's commands, published values, schedules, the candump log, and the virtual-time
-//! (lock-step) runner.
+//! the bench's commands, published values, the plant's transmissions, the candump log, the
+//! real-time node and the one session that assembles a real-time run, and the virtual-time
+//! (lock-step) runner, which ticks and transmits as the real-time node does.
 //!
 //! Owns the glue between the physics (`crate::plant`), the codec (`crate::codec`) and the
 //! transports (`crate::bus`). It must not hold physics, bit-level codec logic or socket code:

@@ -2,7 +2,7 @@
 //!
 //! Owns only that boundary: a `Copy` input read from the input mailbox, a step of `dt` at the
 //! tick's time, a `Copy` output published after it. It must not know of the plant, CAN,
-//! codecs or mailboxes: the plant node (`crate::node::core::PlantCore`) implements it, and
+//! codecs or mailboxes: the plant node's core (`PlantCore`, above this layer) implements it, and
 //! `rt::schedule` calls [`Physics::step`].
 
 use crate::time::MonoTime;

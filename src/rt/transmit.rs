@@ -8,7 +8,7 @@
 //! Why not `tokio::time::interval`: tokio's timer wheel has a resolution of one millisecond
 //! (deadlines are rounded up to the next millisecond and the reactor sleeps in whole
 //! milliseconds), so a 10 ms message would be sent up to about 1 ms late, twenty times the
-//! 50 us goal of issue 4. [`PreciseTimer`] instead arms a Linux `timerfd` at the absolute
+//! 50 us period-error goal. [`PreciseTimer`] instead arms a Linux `timerfd` at the absolute
 //! instant on `CLOCK_MONOTONIC` (`TFD_TIMER_ABSTIME`, the kernel's high-resolution timer) and
 //! awaits it through tokio's `AsyncFd`, so the reactor wakes at the instant itself.
 //!
