@@ -39,3 +39,4 @@ pub mod report;
 pub mod rt;
 pub mod sim;
 pub mod testing;
+pub mod time;

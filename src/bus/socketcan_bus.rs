@@ -51,9 +51,10 @@ use tokio::sync::{mpsc, Notify};
 
 use super::stats::Stats;
 use super::{
-    BusCounters, BusError, BusTime, CanId, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState,
-    TimestampedFrame,
+    BusCounters, BusError, CanRx, CanTx, Duplex, Frame, FrameKind, LinkState, TimestampedFrame,
 };
+use crate::codec::CanId;
+use crate::time::MonoTime;
 
 /// Default requested receive buffer (`SO_RCVBUF`); see the module doc for the reasoning.
 pub const DEFAULT_RX_BUFFER_BYTES: usize = 8 << 20;
@@ -111,14 +112,15 @@ pub struct SocketCanInfo {
 /// Whether this kernel has SocketCAN (a raw CAN socket can be created). `false` on a kernel
 /// without `CONFIG_CAN`, where `socket(AF_CAN)` fails with errno 97.
 pub fn socketcan_available() -> bool {
-    // SAFETY: plain socket(2) call; the descriptor, if any, is closed right away.
-    let fd = unsafe { libc::socket(libc::AF_CAN, libc::SOCK_RAW, libc::CAN_RAW) };
-    if fd < 0 {
-        return false;
-    }
-    // SAFETY: `fd` is a descriptor we own.
-    unsafe { libc::close(fd) };
-    true
+    use nix::sys::socket::{socket, AddressFamily, SockFlag, SockProtocol, SockType};
+    // The descriptor, if any, is an `OwnedFd`, closed when dropped right here.
+    socket(
+        AddressFamily::Can,
+        SockType::Raw,
+        SockFlag::SOCK_CLOEXEC,
+        SockProtocol::CanRaw,
+    )
+    .is_ok()
 }
 
 /// An open SocketCAN interface: both halves. Use it directly, or [`split`](super::Transport::split) it.
@@ -253,11 +255,11 @@ impl SocketCanTx {
 }
 
 impl CanTx for SocketCanTx {
-    fn send(&self, frame: &Frame) -> Result<BusTime, BusError> {
+    fn send(&self, frame: &Frame) -> Result<MonoTime, BusError> {
         match self.try_send(frame) {
             Ok(()) => {
                 self.shared.stats.sent();
-                Ok(BusTime::monotonic_now())
+                Ok(MonoTime::now())
             }
             Err(err) => {
                 self.shared.stats.send_failed(&err);
@@ -444,7 +446,8 @@ fn configure<S: SocketOptions>(sock: &S, cfg: &SocketCanConfig) -> io::Result<So
     })
 }
 
-/// `SO_RCVBUF` as the kernel reports it.
+/// `SO_RCVBUF` as the kernel reports it (through the raw descriptor: the tokio socket of
+/// `socketcan` offers no `AsFd` for nix's `getsockopt`).
 fn rcvbuf(fd: std::os::fd::RawFd) -> io::Result<usize> {
     let mut value: libc::c_int = 0;
     get_socket_option(fd, libc::SO_RCVBUF, &mut value)?;
@@ -476,18 +479,18 @@ fn get_socket_option<T: Copy>(
 }
 
 fn id_word(id: CanId) -> u32 {
-    if id.is_extended() {
-        id.raw() | libc::CAN_EFF_FLAG
+    if id.extended {
+        id.id | libc::CAN_EFF_FLAG
     } else {
-        id.raw()
+        id.id
     }
 }
 
 fn id_from_word(word: u32) -> CanId {
     if word & libc::CAN_EFF_FLAG != 0 {
-        CanId::extended(word & libc::CAN_EFF_MASK).expect("masked to 29 bits")
+        CanId::extended(word & libc::CAN_EFF_MASK)
     } else {
-        CanId::standard((word & libc::CAN_SFF_MASK) as u16).expect("masked to 11 bits")
+        CanId::standard(word & libc::CAN_SFF_MASK)
     }
 }
 
@@ -613,7 +616,7 @@ async fn read_until_lost(
         tokio::select! {
             read = sock.read() => match read {
                 Ok(Received::Data(frame, wall)) => {
-                    let t = wall.map_or_else(BusTime::monotonic_now, BusTime::from_wall_clock);
+                    let t = wall.map_or_else(MonoTime::now, MonoTime::from_wall_clock);
                     if shared.stats.link() == LinkState::BusOff {
                         shared.stats.set_link(LinkState::Up);
                     }
@@ -672,16 +675,16 @@ fn on_error_frame(shared: &Shared, bits: u32) {
 mod tests {
     use super::*;
 
-    fn sid(id: u16) -> CanId {
-        CanId::standard(id).unwrap()
+    fn sid(id: u32) -> CanId {
+        CanId::standard(id)
     }
 
     #[test]
     fn kernel_frame_conversion_round_trips() {
         let frames = [
             Frame::classic(sid(0x123), &[1, 2, 3]).unwrap(),
-            Frame::classic(CanId::extended(0x1234_5678).unwrap(), &[0xFF; 8]).unwrap(),
-            Frame::classic(CanId::extended(0x5).unwrap(), &[]).unwrap(),
+            Frame::classic(CanId::extended(0x1234_5678), &[0xFF; 8]).unwrap(),
+            Frame::classic(CanId::extended(0x5), &[]).unwrap(),
             Frame::remote(sid(0x7FF), 6).unwrap(),
         ];
         for f in frames {
@@ -691,8 +694,7 @@ mod tests {
             let back: &libc::can_frame = through.as_ref();
             assert_eq!(from_raw_classic(back), f);
         }
-        let fd = Frame::fd_with_flags(CanId::extended(0x18DA_00F1).unwrap(), &[7; 48], true, true)
-            .unwrap();
+        let fd = Frame::fd_with_flags(CanId::extended(0x18DA_00F1), &[7; 48], true, true).unwrap();
         assert_eq!(from_raw_fd(&to_raw_fd(&fd)), fd);
         let through = CanFdFrame::from(to_raw_fd(&fd));
         assert_eq!(from_raw_fd(through.as_ref()), fd);
@@ -700,7 +702,7 @@ mod tests {
 
     #[test]
     fn kernel_flags_are_set() {
-        let raw = to_raw_classic(&Frame::remote(CanId::extended(0x10).unwrap(), 2).unwrap());
+        let raw = to_raw_classic(&Frame::remote(CanId::extended(0x10), 2).unwrap());
         assert_eq!(raw.can_id, 0x10 | libc::CAN_EFF_FLAG | libc::CAN_RTR_FLAG);
         assert_eq!(raw.can_dlc, 2);
         let raw = to_raw_fd(&Frame::fd(sid(0x10), &[0; 12], true).unwrap());

@@ -4,14 +4,19 @@
 //! Owns the stimulus side of a bench run. It must not know the plant's state: it plays its
 //! table from the time of its first poll.
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
+use std::time::Duration;
+
+use crate::bus::{Frame, TimestampedFrame};
+
 use crate::codec::Database;
 use crate::config::{Table, TorqueKind};
 use crate::plant::drivetrain::transmission_torque;
 use crate::plant::VehicleParams;
+use crate::time::MonoTime;
 
 use super::signals::{MessageIo, MissingSignal};
-use super::{Ecu, Schedule};
+use super::EcuNode;
+use crate::rt::Periodic;
 
 /// Period of the EngineTorque message [ns] (its `GenMsgCycleTime` in `dbc/hillsim.dbc`).
 pub const PERIOD_NS: u64 = 10_000_000;
@@ -22,8 +27,8 @@ pub struct EngineEcu {
     table: Table,
     kind: TorqueKind,
     vehicle: VehicleParams,
-    schedule: Schedule,
-    start: Option<BusTime>,
+    schedule: Periodic,
+    start: Option<MonoTime>,
     counter: u8,
 }
 
@@ -41,7 +46,7 @@ impl EngineEcu {
             table,
             kind,
             vehicle,
-            schedule: Schedule::new(PERIOD_NS),
+            schedule: Periodic::from_first_poll(Duration::from_nanos(PERIOD_NS)),
             start: None,
             counter: 0,
         })
@@ -57,16 +62,16 @@ impl EngineEcu {
     }
 }
 
-impl Ecu for EngineEcu {
+impl EcuNode for EngineEcu {
     fn name(&self) -> &str {
         "engine"
     }
 
     fn on_frame(&mut self, _frame: &TimestampedFrame) {}
 
-    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame)) {
+    fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame)) {
         let start = *self.start.get_or_insert(now);
-        if !self.schedule.due(now) {
+        if self.schedule.poll(now).is_none() {
             return;
         }
         let t = (now.as_nanos() - start.as_nanos()) as f64 * 1e-9;

@@ -14,15 +14,16 @@ pub mod task;
 pub use brake::BrakeEcu;
 pub use engine::EngineEcu;
 
-use crate::bus::{BusTime, Frame, TimestampedFrame};
-pub use crate::node::schedule::Schedule;
+use crate::bus::{Frame, TimestampedFrame};
+
+use crate::time::MonoTime;
 
 /// A node on the bus that reacts to frames and sends its own on a schedule.
-pub trait Ecu {
+pub trait EcuNode {
     /// Its name (for logs).
     fn name(&self) -> &str;
     /// Takes a frame seen on the bus.
     fn on_frame(&mut self, frame: &TimestampedFrame);
     /// Called often (every plant tick in virtual time); sends what is due at `now`.
-    fn poll(&mut self, now: BusTime, send: &mut dyn FnMut(Frame));
+    fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame));
 }

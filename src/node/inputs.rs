@@ -9,16 +9,46 @@
 
 use std::time::Duration;
 
+use crate::time::MonoTime;
+
 use serde::Serialize;
 
-use crate::bus::{BusTime, TimestampedFrame};
+use crate::bus::TimestampedFrame;
 use crate::codec::{Database, ResolvedBinding};
 use crate::ports::Port;
 
-use super::ids;
-
 /// Shortest time between two warnings about malformed frames of one message.
 pub const WARN_INTERVAL: Duration = Duration::from_secs(1);
+
+/// A command of the test bench (the PlantCommand message's `Command` signal), decoded once
+/// where the frame comes in ([`RxSupervisor`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BenchCommand {
+    /// No command (code 0).
+    #[default]
+    None,
+    /// Reset the plant to rest, with the slope given if any (code 1).
+    Reset,
+    /// Stop stepping; outputs keep being published (code 2).
+    Pause,
+    /// Step again (code 3).
+    Resume,
+    /// A code the bench does not know: counted as a command, does nothing.
+    Unknown(u8),
+}
+
+impl BenchCommand {
+    /// The command of a `Command` signal's value.
+    pub fn from_code(code: u8) -> Self {
+        match code {
+            0 => BenchCommand::None,
+            1 => BenchCommand::Reset,
+            2 => BenchCommand::Pause,
+            3 => BenchCommand::Resume,
+            other => BenchCommand::Unknown(other),
+        }
+    }
+}
 
 /// The latest accepted input values, with the arrival time of the frame that set them.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -26,19 +56,19 @@ pub struct LatestInputs {
     /// Torque into the transmission `T_in` [N m].
     pub engine_torque: f64,
     /// Arrival of the last accepted engine-torque frame.
-    pub torque_at: Option<BusTime>,
+    pub torque_at: Option<MonoTime>,
     /// Rear brake pressure [bar].
     pub brake_pressure: f64,
     /// Arrival of the last accepted brake-pressure frame.
-    pub brake_at: Option<BusTime>,
+    pub brake_at: Option<MonoTime>,
     /// Number of PlantCommand frames accepted so far (a new one is a new command).
     pub command_seq: u64,
-    /// The last command code (NONE=0, RESET=1, PAUSE=2, RESUME=3).
-    pub command: u8,
+    /// The last command.
+    pub command: BenchCommand,
     /// The slope of the last command [deg], applied on RESET.
     pub slope_deg: Option<f64>,
     /// Arrival of the last accepted command.
-    pub command_at: Option<BusTime>,
+    pub command_at: Option<MonoTime>,
     /// A value was clamped to its DBC range in the last accepted frame of any input.
     pub clamped: bool,
 }
@@ -97,7 +127,7 @@ struct Tracker {
     length: usize,
     counter: Option<(Port, u64)>,
     last_counter: Option<u64>,
-    last_warned: Option<BusTime>,
+    last_warned: Option<MonoTime>,
     counts: MessageRxCounts,
 }
 
@@ -186,7 +216,7 @@ impl RxSupervisor {
     /// Checks one received frame and, when it is good, applies its values.
     pub fn on_frame(&mut self, tf: &TimestampedFrame) -> RxOutcome {
         self.total += 1;
-        let id = ids::to_codec(tf.frame.id());
+        let id = tf.frame.id();
         let Some(bound) = self.binding.input_for_frame(id) else {
             self.unknown_id += 1;
             return RxOutcome::UnknownId;
@@ -274,7 +304,7 @@ impl RxSupervisor {
             l.brake_at = Some(tf.t);
         }
         if present[Port::Command as usize] {
-            l.command = values[Port::Command as usize] as u8;
+            l.command = BenchCommand::from_code(values[Port::Command as usize] as u8);
             l.slope_deg = present[Port::SlopeDeg as usize].then(|| values[Port::SlopeDeg as usize]);
             l.command_seq += 1;
             l.command_at = Some(tf.t);

@@ -1,6 +1,7 @@
 //! The plant on a CAN bus: supervision of received frames, input timeouts and their policy,
-//! the bench's commands, published values, schedules, the candump log, and the virtual-time
-//! (lock-step) runner.
+//! the bench's commands, published values, the plant's transmissions, the candump log, the
+//! real-time node and the one session that assembles a real-time run, and the virtual-time
+//! (lock-step) runner, which ticks and transmits as the real-time node does.
 //!
 //! Owns the glue between the physics (`crate::plant`), the codec (`crate::codec`) and the
 //! transports (`crate::bus`). It must not hold physics, bit-level codec logic or socket code:
@@ -10,11 +11,11 @@ pub mod bench;
 pub mod candump;
 pub mod core;
 pub mod faults;
-pub mod ids;
 pub mod inputs;
 pub mod lockstep;
 pub mod outputs;
 pub mod realtime;
-pub mod schedule;
+pub mod session;
 pub mod telemetry;
 pub mod timeouts;
+pub mod transmit;

@@ -8,7 +8,7 @@
 //! must not judge: `crate::testing::evaluate` does.
 
 use crate::config::Scenario;
-use crate::ecu::Ecu;
+use crate::ecu::EcuNode;
 use crate::plant::Plant;
 use crate::sim::Sample;
 use crate::testing::record::TestRecord;
@@ -16,7 +16,6 @@ use crate::testing::record::TestRecord;
 use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
 use crate::node::bench::Bench;
 use crate::node::faults::FaultInjector;
-use crate::node::ids;
 use crate::node::lockstep::{run_lockstep, LockstepConfig};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
@@ -33,7 +32,7 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
     let mut injector =
         FaultInjector::new(&bench.db, &ts.faults, ts.seed).map_err(|e| format!("{where_}: {e}"))?;
     let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
-    let mut ecus: Vec<Box<dyn Ecu>> = vec![Box::new(engine), Box::new(brake)];
+    let mut ecus: Vec<Box<dyn EcuNode>> = vec![Box::new(engine), Box::new(brake)];
     let cfg = LockstepConfig {
         dt_s: ts.dt_s,
         duration_s: ts.duration_s,
@@ -46,7 +45,7 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
         row(&sample);
         for f in v.frames {
             arrivals
-                .entry(ids::to_codec(f.frame.id()).id)
+                .entry(f.frame.id().id)
                 .or_default()
                 .push(f.t.as_nanos() as f64 * 1e-9);
         }

@@ -9,15 +9,18 @@
 //! `$HILLSIM_VCAN_IF` (default vcan0). The tests run one at a time (they share the interface).
 
 use std::io::{BufRead, BufReader};
+
+use hillsim::time::MonoTime;
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
 use crate::resources::loud;
 use hillsim::bus::{
-    socketcan_available, BusError, BusTime, CanId, CanRx, CanTx, Frame, LinkState, SocketCanBus,
-    SocketCanConfig, TimestampedFrame, Transport,
+    socketcan_available, BusError, CanRx, CanTx, Frame, LinkState, SocketCanBus, SocketCanConfig,
+    TimestampedFrame, Transport,
 };
+use hillsim::codec::CanId;
 
 static ONE_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
 
@@ -48,8 +51,8 @@ fn vcan_ready(test: &str) -> bool {
     }
 }
 
-fn sid(id: u16) -> CanId {
-    CanId::standard(id).unwrap()
+fn sid(id: u32) -> CanId {
+    CanId::standard(id)
 }
 
 fn run(program: &str, args: &[&str]) {
@@ -93,7 +96,7 @@ struct Candump {
 }
 
 /// Identifier of the frames that only tell us candump is listening.
-const MARKER_ID: u16 = 0x7FE;
+const MARKER_ID: u32 = 0x7FE;
 
 impl Candump {
     /// Starts candump and waits until it demonstrably receives (a marker frame shows up).
@@ -200,15 +203,11 @@ async fn frames_sent_reach_candump_exactly() {
     let mut dump = Candump::start(&tx).await;
     let frames = [
         Frame::classic(sid(0x123), &[0xDE, 0xAD, 0xBE, 0xEF]).unwrap(),
-        Frame::classic(
-            CanId::extended(0x18FE_F100).unwrap(),
-            &[1, 2, 3, 4, 5, 6, 7, 8],
-        )
-        .unwrap(),
-        Frame::classic(CanId::extended(0x42).unwrap(), &[]).unwrap(),
+        Frame::classic(CanId::extended(0x18FE_F100), &[1, 2, 3, 4, 5, 6, 7, 8]).unwrap(),
+        Frame::classic(CanId::extended(0x42), &[]).unwrap(),
         Frame::remote(sid(0x321), 4).unwrap(),
     ];
-    let before = BusTime::monotonic_now();
+    let before = MonoTime::now();
     for f in &frames {
         let t = tx.send(f).unwrap();
         assert!(t >= before);
@@ -240,13 +239,13 @@ async fn frames_from_cansend_arrive_with_kernel_timestamps() {
         "010#R3",
         "00000010#11.22",
     ];
-    let mut last = BusTime::ZERO;
+    let mut last = MonoTime::ZERO;
     for text in texts {
-        let sent_after = BusTime::monotonic_now();
+        let sent_after = MonoTime::now();
         cansend(text);
         let got = recv_within(&mut bus, Duration::from_secs(5)).await;
         assert_eq!(got.frame, text.parse::<Frame>().unwrap());
-        let now = BusTime::monotonic_now();
+        let now = MonoTime::now();
         assert!(got.t >= sent_after, "stamped before it was sent: {got:?}");
         assert!(got.t <= now && got.t >= last, "{got:?}");
         last = got.t;
@@ -296,7 +295,7 @@ async fn a_cangen_burst_loses_nothing() {
     let mut last_id = None;
     while got < N {
         let f = recv_within(&mut bus, Duration::from_secs(20)).await;
-        let id = f.frame.id().raw();
+        let id = f.frame.id().id;
         if let Some(prev) = last_id {
             assert_eq!(
                 id,
@@ -425,7 +424,7 @@ async fn can_fd_frames_go_both_ways() {
         .split();
     let mut dump = Candump::start(&tx).await;
     let data: Vec<u8> = (0..64).collect();
-    let fd = Frame::fd(CanId::extended(0x18DA_F110).unwrap(), &data, true).unwrap();
+    let fd = Frame::fd(CanId::extended(0x18DA_F110), &data, true).unwrap();
     let classic = Frame::classic(sid(0x100), &[9]).unwrap();
     tx.send(&fd).unwrap();
     tx.send(&classic).unwrap();

@@ -4,17 +4,20 @@
 
 use std::path::Path;
 
-use hillsim::bus::{BusTime, CanId, Frame, TimestampedFrame};
+use hillsim::time::MonoTime;
+
+use hillsim::bus::{Frame, TimestampedFrame};
+use hillsim::codec::CanId;
 use hillsim::config::{load_scenario, Table, TorqueKind};
 use hillsim::control::brake_law::LawKind;
-use hillsim::ecu::{BrakeEcu, Ecu, EngineEcu};
+use hillsim::ecu::{BrakeEcu, EcuNode, EngineEcu};
 use hillsim::node::bench::Bench;
 use hillsim::node::inputs::{RxOutcome, RxSupervisor};
 use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
 use hillsim::plant::{Phase, VehicleParams};
 use hillsim::sim::run_scenario;
 
-fn ecus(bench: &Bench) -> Vec<Box<dyn Ecu>> {
+fn ecus(bench: &Bench) -> Vec<Box<dyn EcuNode>> {
     let ramp = Table::new(vec![(0.0, 0.0), (10.0, 9_000.0)]).unwrap();
     vec![
         Box::new(
@@ -115,10 +118,10 @@ fn malformed_frames_are_counted_and_dropped() {
     let bench = Bench::builtin(VehicleParams::default());
     let mut rx = RxSupervisor::new(&bench.db, &bench.binding);
     let at = |ms: u64, frame: Frame| TimestampedFrame {
-        t: BusTime::from_nanos(ms * 1_000_000),
+        t: MonoTime::from_nanos(ms * 1_000_000),
         frame,
     };
-    let id = |raw: u16| CanId::standard(raw).unwrap();
+    let id = |raw: u32| CanId::standard(raw);
     // A good torque frame: 100.0 N m (raw 1000 at 0.1 N m), counter 0.
     let good = |counter: u8| {
         let raw: i16 = 1000;
@@ -139,7 +142,7 @@ fn malformed_frames_are_counted_and_dropped() {
         rx.on_frame(&at(2, Frame::classic(id(0x555), &[0; 8]).unwrap())),
         RxOutcome::UnknownId
     );
-    let ext = Frame::classic(CanId::extended(0x100).unwrap(), &[0; 8]).unwrap();
+    let ext = Frame::classic(CanId::extended(0x100), &[0; 8]).unwrap();
     assert_eq!(rx.on_frame(&at(3, ext)), RxOutcome::UnknownId);
     assert_eq!(rx.on_frame(&at(10, good(1))), RxOutcome::Accepted);
     assert_eq!(rx.on_frame(&at(20, good(1))), RxOutcome::Accepted); // repeat

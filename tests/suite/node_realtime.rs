@@ -6,24 +6,36 @@
 use std::process::Command;
 use std::time::Duration;
 
-use hillsim::bus::{CanId, CanRx, CanTx, Frame, VirtualBus};
+use hillsim::bus::{CanRx, CanTx, Frame, VirtualBus};
+use hillsim::codec::CanId;
 use hillsim::node::bench::Bench;
-use hillsim::node::realtime::{run_node, NodeConfig};
+use hillsim::node::realtime::NodeConfig;
+use hillsim::node::session::Session;
 use hillsim::node::telemetry::telemetry_json;
+use hillsim::node::transmit::TransmitMode;
 use hillsim::plant::VehicleParams;
 
 fn brake_frame(bar: f64, counter: u8) -> Frame {
     let raw = (bar / 0.01).round() as u16;
     let b = raw.to_le_bytes();
     Frame::classic(
-        CanId::standard(0x101).unwrap(),
+        CanId::standard(0x101),
         &[b[0], b[1], 0, 0, 0, 0, 0, counter],
     )
     .unwrap()
 }
 
 #[test]
-fn node_publishes_supervises_and_flags_timeouts() {
+fn node_publishes_supervises_and_flags_timeouts_transmitting_on_the_tick() {
+    node_publishes_supervises_and_flags_timeouts(TransmitMode::Tick);
+}
+
+#[test]
+fn node_publishes_supervises_and_flags_timeouts_transmitting_from_a_thread() {
+    node_publishes_supervises_and_flags_timeouts(TransmitMode::Thread);
+}
+
+fn node_publishes_supervises_and_flags_timeouts(transmit: TransmitMode) {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
@@ -34,26 +46,23 @@ fn node_publishes_supervises_and_flags_timeouts() {
         let plant = bus.node("plant");
         let mut ecu = bus.node("brake");
         let bench = Bench::builtin(VehicleParams::default());
-        let cfg = NodeConfig::with_dt(Duration::from_millis(1));
+        let cfg = NodeConfig {
+            transmit,
+            ..NodeConfig::with_dt(Duration::from_millis(1))
+        };
         let node = tokio::spawn(async move {
-            run_node(
-                &bench,
-                plant,
-                cfg,
-                None,
-                None,
-                tokio::time::sleep(Duration::from_millis(1500)),
-            )
-            .await
+            Session::new(&bench, cfg)
+                .run(plant, tokio::time::sleep(Duration::from_millis(1500)))
+                .await
         });
         // A brake ECU for 0.5 s (holding 3 bar), then silent; plus malformed frames.
         for i in 0..50u8 {
             ecu.send(&brake_frame(3.0, i & 0x0F)).unwrap();
             tokio::time::sleep(Duration::from_millis(10)).await;
         }
-        ecu.send(&Frame::classic(CanId::standard(0x101).unwrap(), &[1, 2]).unwrap())
+        ecu.send(&Frame::classic(CanId::standard(0x101), &[1, 2]).unwrap())
             .unwrap();
-        ecu.send(&Frame::classic(CanId::standard(0x333).unwrap(), &[0; 8]).unwrap())
+        ecu.send(&Frame::classic(CanId::standard(0x333), &[0; 8]).unwrap())
             .unwrap();
         let mut seen = 0u32;
         let deadline = tokio::time::Instant::now() + Duration::from_millis(300);
