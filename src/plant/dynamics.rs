@@ -6,7 +6,8 @@
 //! that, and localises events by calling [`rk4_motion`] over shorter intervals.
 //!
 //! The RK4 works on scalars: the energy integrals of SPEC section 8 never feed back into the
-//! motion, so the stages advance only `x`, `v` and `omega_e`, and the energy rates are summed
+//! motion, so the stages advance only `x`, `v` and `omega_e` (the last only while the clutch
+//! slips: locked, it is `u_tr v / r_kw` at every stage, D11), and the energy rates are summed
 //! with the RK4 weights at the end ([`rk4`]) or not at all ([`rk4_motion`], for event
 //! localisation, which reads only the motion).
 
@@ -14,6 +15,7 @@ use nalgebra::SVector;
 
 use super::drivetrain::wheel_torque;
 use super::engine::{clutch_capacity, engine_torque, rpm, Clutch};
+use super::locked_clutch;
 use super::modes::RearMode;
 use super::params::VehicleParams;
 
@@ -26,7 +28,8 @@ pub type State = SVector<f64, N>;
 pub const X: usize = 0;
 /// Body velocity `v` [m/s].
 pub const V: usize = 1;
-/// Engine speed `omega_e` [rad/s] (offline fuel mode only).
+/// Engine speed `omega_e` [rad/s] (offline fuel mode only). Integrated only while the clutch
+/// slips; while it is locked it is derived from `v` (D11), never integrated.
 pub const WE: usize = 2;
 /// `integral M_k omega_kw dt` [J].
 pub const E_IN: usize = 3;
@@ -80,6 +83,8 @@ pub struct Frozen {
     pub j_w: f64,
     /// Grade force `G_a sin(alpha)` [N].
     pub grade: f64,
+    /// Drive tyre rolling radius `r_kw` [m] (eq. 33, D2).
+    pub r_kw: f64,
     /// `1 / r_kw`.
     pub inv_r_kw: f64,
     /// `1 / r_dw`.
@@ -217,18 +222,37 @@ pub fn forces(p: &VehicleParams, f: &Frozen, x: f64, v: f64, we: f64, t: f64) ->
     }
 }
 
+/// True for the offline engine with its clutch locked (D11: `omega_e` follows from `v`).
 #[inline(always)]
-fn rates(p: &VehicleParams, f: &Frozen, m: Motion, tau: f64) -> Rates {
-    let a = forces(p, f, m.x, m.v, m.we, f.t0 + tau);
-    let v = if f.stuck { 0.0 } else { m.v };
-    let w_kw = v * f.inv_r_kw;
-    let we = match f.torque {
-        TorqueSource::Held(_) => 0.0,
+fn locked(f: &Frozen) -> bool {
+    matches!(
+        f.torque,
         TorqueSource::Engine {
             clutch: Clutch::Locked,
             ..
-        } => p.u_tr * a.accel * f.inv_r_kw,
-        TorqueSource::Engine { .. } => (a.m_e - a.t_c) * f.inv_j_e,
+        }
+    )
+}
+
+#[inline(always)]
+fn rates(p: &VehicleParams, f: &Frozen, m: Motion, tau: f64) -> Rates {
+    let v = if f.stuck { 0.0 } else { m.v };
+    // D11: a locked clutch has no slip, so the engine turns at `u_tr v / r_kw` at every stage
+    // (written with the reciprocal: the stages do no division); it is not a state of its own.
+    let we = if locked(f) {
+        p.u_tr * (v * f.inv_r_kw)
+    } else {
+        m.we
+    };
+    let a = forces(p, f, m.x, m.v, we, f.t0 + tau);
+    let w_kw = v * f.inv_r_kw;
+    let we = match f.torque {
+        TorqueSource::Engine {
+            clutch: Clutch::Slipping { .. },
+            ..
+        } => (a.m_e - a.t_c) * f.inv_j_e,
+        // Held torque: no engine; locked: derived from `v` (D11), nothing to integrate.
+        TorqueSource::Held(_) | TorqueSource::Engine { .. } => 0.0,
     };
     // Energy ledger rates (SPEC section 8).
     let p_in = a.m_k * w_kw;
@@ -282,7 +306,10 @@ pub fn rk4(p: &VehicleParams, f: &Frozen, y: &State, h: f64) -> State {
     let mut out = *y;
     out[X] = c(y[X], |r| r.x);
     out[V] = c(y[V], |r| r.v);
-    if !matches!(f.torque, TorqueSource::Held(_)) {
+    if locked(f) {
+        // D11: derived from the new `v`, the same operations as the plant's own.
+        out[WE] = locked_clutch::engine_speed(p, out[V], f.r_kw);
+    } else if !matches!(f.torque, TorqueSource::Held(_)) {
         out[WE] = c(y[WE], |r| r.we);
     }
     out[E_IN] = c(y[E_IN], |r| r.e_in);

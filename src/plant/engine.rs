@@ -3,7 +3,8 @@
 //!
 //! Owns the engine characteristic, the governor law, the clutch capacity ramp and the clutch's
 //! locked/slipping state. It must not integrate anything itself: the engine speed is part of
-//! the plant's integrated state, and the plant asks this module for torques.
+//! the plant's state (integrated while the clutch slips, derived from the road speed while it
+//! is locked, D11, in `plant::locked_clutch`), and the plant asks this module for torques.
 
 use std::f64::consts::PI;
 

@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod energy;
 pub mod engine;
 pub mod loads;
+pub mod locked_clutch;
 pub mod model;
 pub mod modes;
 pub mod outputs;

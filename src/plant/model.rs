@@ -3,7 +3,8 @@
 //! Owns the vehicle's state and every discrete decision of the model: rear-axle transitions
 //! with the momentum jump (D5), Karnopp sticking (D4), the localisation of HOLD-limit and
 //! zero-velocity crossings inside a step (D9), roll-back (D10) and the offline clutch's lock and
-//! unlock (SPEC section 7). It must not know of I/O, clocks or CAN: callers pass inputs and a
+//! unlock (SPEC section 7), with the locked clutch's engine speed kept on its constraint at
+//! every instant (D11). It must not know of I/O, clocks or CAN: callers pass inputs and a
 //! `dt`, and read [`Outputs`], the [`EnergyLedger`] and the step's events.
 
 use super::brake::Brake;
@@ -17,6 +18,7 @@ use super::engine::{
     clutch_capacity, omega_from_rpm, rpm, set_speed, Clutch, LOCK_SLIP, STALL_RPM,
 };
 use super::loads::{axle_loads, AxleLoads};
+use super::locked_clutch::{self, LockedState};
 use super::modes::{Phase, RearMode};
 use super::outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};
 use super::params::{ParamError, VehicleParams};
@@ -137,6 +139,7 @@ impl Plant {
                 engine_rpm: 0.0,
                 clutch_torque: 0.0,
                 clutch_locked: false,
+                clutch_slip: 0.0,
                 flags: Flags::default(),
             },
             events: StepEvents::default(),
@@ -288,7 +291,12 @@ impl Plant {
             self.ctx_valid = false;
         }
         if let TorqueSource::Engine { .. } = self.torque {
+            // The radius (and, locked, the engine speed: D11) of the state the step ended in,
+            // so that the clutch decides on it and the outputs are on the constraints; then
+            // again for the clutch state it leaves (an unlock changes the torque).
+            self.refreeze();
             self.clutch_transitions();
+            self.refreeze();
             self.ctx_valid = false;
         }
         self.update_outputs();
@@ -372,15 +380,16 @@ impl Plant {
     }
 
     fn frozen(&self) -> Frozen {
-        self.frozen_for(self.torque, self.c_l())
+        self.frozen_for(self.torque, self.c_l(), self.r_kw)
     }
 
-    /// The frozen context with drive source `torque` and clutch switch `c_l` (D3).
-    fn frozen_for(&self, torque: TorqueSource, c_l: f64) -> Frozen {
+    /// The frozen context with drive source `torque`, clutch switch `c_l` (D3) and rolling
+    /// radius `r_kw`.
+    fn frozen_for(&self, torque: TorqueSource, c_l: f64, r_kw: f64) -> Frozen {
         let (p, k) = (&self.p, &self.k);
         let line = self
             .line
-            .get(p, k, self.r_kw, c_l > 0.0, self.mode == RearMode::Roll);
+            .get(p, k, r_kw, c_l > 0.0, self.mode == RearMode::Roll);
         let s = self.s();
         let m_tb = self.brake.torque();
         Frozen {
@@ -394,6 +403,7 @@ impl Plant {
             delta: line.delta,
             j_w: line.j_w,
             grade: self.grade,
+            r_kw,
             inv_r_kw: line.inv_r_kw,
             inv_r_dw: k.inv_r_dw,
             inv_dm: line.inv_dm,
@@ -404,13 +414,47 @@ impl Plant {
         }
     }
 
+    /// The offline engine's fuel supply when its clutch is locked.
+    fn locked_supply(&self) -> Option<f64> {
+        match self.torque {
+            TorqueSource::Engine {
+                h,
+                clutch: Clutch::Locked,
+            } => Some(h),
+            _ => None,
+        }
+    }
+
+    /// Engine speed now: locked, the constraint's `u_tr v / r_kw` (D11, also between a change
+    /// of `v` at an event and the next [`Self::refreeze`]); otherwise the integrated state.
+    fn engine_speed_now(&self) -> f64 {
+        if self.locked_supply().is_some() {
+            locked_clutch::engine_speed(&self.p, self.y[V], self.r_kw)
+        } else {
+            self.y[WE]
+        }
+    }
+
     fn wheel_torque_now(&self) -> f64 {
-        dynamics::torques(&self.p, self.torque, self.y[WE], self.t).0
+        dynamics::torques(&self.p, self.torque, self.engine_speed_now(), self.t).0
     }
 
     /// Sets the rolling radius for the coming interval from the present torque (eq. 33, D2)
-    /// and books the drive line's change of kinetic energy.
+    /// and books the drive line's change of kinetic energy. With the clutch locked the radius
+    /// and the engine speed are set together, to the fixed point of D11: the engine turns at
+    /// `u_tr v / r_kw` and `r_kw` is the radius of the torque it gives at that speed; the
+    /// drive-line energy (engine inertia included, `c_L = 1`) that the change of `r_kw` moves
+    /// at the fixed road speed is booked (`e_radius`).
     fn refreeze(&mut self) {
+        if let Some(h) = self.locked_supply() {
+            let LockedState { r_kw, omega_e } =
+                locked_clutch::solve(&self.p, h, self.y[V], self.s());
+            if r_kw != self.r_kw {
+                self.book_change(Sink::Radius, |pl| pl.r_kw = r_kw);
+            }
+            self.y[WE] = omega_e;
+            return;
+        }
         let r = rolling_radius(&self.p, self.wheel_torque_now(), self.s());
         if r != self.r_kw {
             if self.y[V] == 0.0 {
@@ -716,35 +760,46 @@ impl Plant {
         let TorqueSource::Engine { h, clutch } = self.torque else {
             return;
         };
-        let w_kw = self.y[V] / self.r_kw;
-        let slip = self.y[WE] - self.p.u_tr * w_kw;
         let capacity = clutch_capacity(self.t);
         match clutch {
             Clutch::Slipping { slip_sign } => {
-                let reversed = slip * f64::from(slip_sign) < 0.0;
-                if slip.abs() < LOCK_SLIP || reversed {
-                    let carried = self.locked_clutch_torque(h);
+                // D11: the lock condition is evaluated with the radius that holds after the
+                // lock, where the locked engine would turn at `omega_e` of the fixed point.
+                let after = locked_clutch::solve(&self.p, h, self.y[V], self.s());
+                let slip_after = self.y[WE] - after.omega_e;
+                let slip_now = self.y[WE] - self.p.u_tr * (self.y[V] / self.r_kw);
+                let sign = f64::from(slip_sign);
+                let mut locked = false;
+                if slip_after.abs() < LOCK_SLIP || slip_after * sign < 0.0 {
+                    let carried = self.locked_clutch_torque(h, after.r_kw);
                     if carried.abs() <= capacity && !self.stuck {
+                        // At the lock the engine takes the constraint's speed (its small jump
+                        // is the clutch's loss, outside the ledger, which books the drive
+                        // line's energy that enters with the engine: `e_clutch`).
                         self.book_change(Sink::Clutch, |pl| {
                             pl.torque = TorqueSource::Engine {
                                 h,
                                 clutch: Clutch::Locked,
                             };
-                            pl.y[WE] = pl.p.u_tr * w_kw;
+                            pl.r_kw = after.r_kw;
+                            pl.y[WE] = after.omega_e;
                         });
                         self.push(EventKind::ClutchLocked);
-                    } else if reversed {
-                        let slip_sign = -slip_sign;
-                        self.torque = TorqueSource::Engine {
-                            h,
-                            clutch: Clutch::Slipping { slip_sign },
-                        };
+                        locked = true;
                     }
+                }
+                if !locked && slip_now * sign < 0.0 {
+                    let slip_sign = -slip_sign;
+                    self.torque = TorqueSource::Engine {
+                        h,
+                        clutch: Clutch::Slipping { slip_sign },
+                    };
                 }
             }
             Clutch::Locked => {
-                let carried = self.locked_clutch_torque(h);
+                let carried = self.locked_clutch_torque(h, self.r_kw);
                 if carried.abs() > capacity {
+                    // The engine starts slipping from the constrained speed (D11: continuous).
                     let slip_sign = if carried >= 0.0 { 1 } else { -1 };
                     self.book_change(Sink::Clutch, |pl| {
                         pl.torque = TorqueSource::Engine {
@@ -762,16 +817,17 @@ impl Plant {
         }
     }
 
-    /// Torque a locked clutch must carry now: `M_e - J_e u dv/dt / r_kw`.
-    fn locked_clutch_torque(&self, h: f64) -> f64 {
+    /// Torque a locked clutch must carry now with rolling radius `r_kw`:
+    /// `M_e - J_e u dv/dt / r_kw`, the engine at `u_tr v / r_kw` (D11).
+    fn locked_clutch_torque(&self, h: f64, r_kw: f64) -> f64 {
         let torque = TorqueSource::Engine {
             h,
             clutch: Clutch::Locked,
         };
-        let f = self.frozen_for(torque, 1.0);
-        let we = self.p.u_tr * self.y[V] / self.r_kw;
+        let f = self.frozen_for(torque, 1.0, r_kw);
+        let we = locked_clutch::engine_speed(&self.p, self.y[V], r_kw);
         let aux = forces(&self.p, &f, self.y[X], self.y[V], we, f.t0);
-        aux.m_e - self.p.j_e * self.p.u_tr * aux.accel / self.r_kw
+        aux.m_e - self.p.j_e * self.p.u_tr * aux.accel / r_kw
     }
 
     // ----- outputs ------------------------------------------------------------------------
@@ -818,15 +874,18 @@ impl Plant {
         let hold = self.mode == RearMode::Hold;
         self.prev_d = if hold { self.x_a - x } else { 0.0 };
         self.prev_accel = aux.accel;
-        let (engine_rpm, clutch_torque, clutch_locked) = match self.torque {
-            TorqueSource::Engine { clutch, .. } => {
-                (rpm(self.y[WE]), aux.t_c, clutch == Clutch::Locked)
-            }
-            TorqueSource::Held(_) => (0.0, 0.0, self.c_l() > 0.0),
+        let omega_front = v / self.r_kw;
+        let (engine_rpm, clutch_torque, clutch_locked, clutch_slip) = match self.torque {
+            TorqueSource::Engine { clutch, .. } => (
+                rpm(self.y[WE]),
+                aux.t_c,
+                clutch == Clutch::Locked,
+                self.y[WE] - self.p.u_tr * omega_front,
+            ),
+            TorqueSource::Held(_) => (0.0, 0.0, self.c_l() > 0.0, 0.0),
         };
         let f_kw = m_fw / self.r_kw / self.loads.front;
         let rear_deformation = if hold { f_h / self.p.c_t } else { 0.0 };
-        let omega_front = v / self.r_kw;
         let omega_rear = if self.mode == RearMode::Roll {
             v / self.p.r_dh
         } else {
@@ -855,6 +914,7 @@ impl Plant {
         o.engine_rpm = engine_rpm;
         o.clutch_torque = clutch_torque;
         o.clutch_locked = clutch_locked;
+        o.clutch_slip = clutch_slip;
         o.flags = self.flags;
     }
 }

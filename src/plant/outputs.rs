@@ -97,6 +97,9 @@ pub struct Outputs {
     pub clutch_torque: f64,
     /// Clutch locked (`c_L = 1`, D3).
     pub clutch_locked: bool,
+    /// Clutch slip speed `omega_e - u_tr omega_kw` [rad/s] (offline fuel mode; exactly 0 while
+    /// the clutch is locked, D11; 0 outside fuel mode).
+    pub clutch_slip: f64,
     /// Flags.
     pub flags: Flags,
 }
