@@ -11,7 +11,8 @@ use std::path::Path;
 use crate::sim::Sample;
 
 /// The columns, in order. The first fifteen are the ones the issue names; the rest add what a
-/// bench user needs to read a run (pressure, stuck flag, engine and clutch, the P8/P9 flags).
+/// bench user needs to read a run (pressure, stuck flag, engine and clutch, the P8/P9 flags,
+/// and last the clutch slip speed `omega_e - u_tr omega_kw`, 0 while locked by D11).
 pub const COLUMNS: &[&str] = &[
     "t_s",
     "x_m",
@@ -35,6 +36,7 @@ pub const COLUMNS: &[&str] = &[
     "clutch_locked",
     "adhesion_exceeded",
     "creep_law_invalid",
+    "clutch_slip_radps",
 ];
 
 /// Writes `trace.csv`.
@@ -62,7 +64,7 @@ impl<W: Write> TraceWriter<W> {
         let b = |v: bool| u8::from(v);
         writeln!(
             self.out,
-            "{:.6},{:.9},{:.9},{:.9},{:.4},{:.4},{:.3},{:.3},{:.6},{:.6},{},{},{:.3},{:.3},{:.6},{:.4},{},{:.2},{:.3},{},{},{}",
+            "{:.6},{:.9},{:.9},{:.9},{:.4},{:.4},{:.3},{:.3},{:.6},{:.6},{},{},{:.3},{:.3},{:.6},{:.4},{},{:.2},{:.3},{},{},{},{:.6}",
             o.t,
             o.x,
             o.v,
@@ -85,6 +87,7 @@ impl<W: Write> TraceWriter<W> {
             b(o.clutch_locked),
             b(o.flags.adhesion_exceeded),
             b(o.flags.creep_law_invalid),
+            o.clutch_slip,
         )
     }
 
