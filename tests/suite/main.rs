@@ -25,6 +25,7 @@ mod node_lockstep;
 mod node_realtime;
 mod plant_acceptance;
 mod plant_behaviour;
+mod plant_kinematics;
 mod plot_fig4;
 mod plot_nofont;
 mod rt_loop;
