@@ -1,5 +1,7 @@
 //! The acceptance figures of SPEC section 10 (0.5 % unless stated), at dt = 1 ms, and their
 //! agreement with dt = 0.1 ms to 1e-3 relative; the energy ledger in every case (figure 8).
+//! In fuel mode (SPEC section 7): the locked steady states of D11 at the end of the paper's
+//! Fig. 4 runs, and a run whose clutch locks, unlocks and locks again with the ledger closed.
 
 use crate::common;
 
@@ -198,4 +200,140 @@ fn figures_agree_at_1ms_and_0_1ms() {
     }
     let held = |dt: f64| run(truck(), dt, 3.0, &|_| 150.0, Brake::Pressure(&|_| 3.0));
     assert_eq!(held(1e-3).last().x, held(1e-4).last().x);
+}
+
+/// A paper Fig. 4 scenario run to its end, and its last output row.
+fn fuel_figure(file: &str) -> (hillsim::sim::RunResult, hillsim::plant::Outputs) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let scenario = hillsim::config::load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
+    let mut last = None;
+    let result = hillsim::sim::run_scenario(&scenario, |s| last = Some(s.out)).unwrap();
+    (result, last.expect("rows"))
+}
+
+#[test]
+fn fuel_figures_end_at_the_locked_steady_states_of_d11() {
+    let p = truck();
+    let m_k_roll = Plant::new(truck()).unwrap().m_k_roll();
+    for (file, h, rpm, v) in [
+        ("paper-fig4a.toml", 0.15, 914.9, 1.099),
+        ("paper-fig4b.toml", 0.40, 1402.4, 1.684),
+    ] {
+        let (result, last) = fuel_figure(file);
+        assert!(!result.stalled, "{file} stalled");
+        assert!(
+            last.clutch_locked && last.rear_mode == RearMode::Roll,
+            "{file}"
+        );
+        close(last.engine_rpm, rpm, TOL, "engine speed at the end");
+        close(last.v, v, TOL, "v at the end");
+        // The same steady state from SPEC section 7's formulas: the governor equilibrium with
+        // M_k = M_k,roll, and v from the locked clutch's constraint (D11).
+        let n = 700.0 + h * (2650.0 - 700.0) - m_k_roll / (3.0 * p.u_tr * p.eta_tr);
+        let r_kw = p.r_dw - p.lambda * m_k_roll;
+        close(
+            last.engine_rpm,
+            n,
+            1e-4,
+            "engine speed, governor equilibrium",
+        );
+        close(
+            last.v,
+            std::f64::consts::PI * n / 30.0 * r_kw / p.u_tr,
+            1e-4,
+            "v, D11",
+        );
+        assert_eq!(last.clutch_slip, 0.0, "{file}: a locked clutch has no slip");
+        let events = &result.summary.events;
+        let locks = events
+            .iter()
+            .filter(|e| e.kind == EventKind::ClutchLocked)
+            .count();
+        let unlocks = events
+            .iter()
+            .filter(|e| e.kind == EventKind::ClutchUnlocked)
+            .count();
+        assert_eq!((locks, unlocks), (1, 0), "{file}: {events:?}");
+        let l = result.summary.energy;
+        assert!(l.residual_rel < 1e-3, "{file}: {l:?}");
+        for (name, value) in l.losses() {
+            assert!(value >= 0.0, "{file}: loss {name} = {value}");
+        }
+    }
+}
+
+/// Fuel supply 40 %, the paper's brake law, and a hard brake pulse after the clutch has
+/// locked: the body decelerates so hard that the locked clutch would have to carry more than
+/// its capacity (`M_e - J_e u_tr dv/dt / r_kw > T_c,max`), so it unlocks, and locks again once
+/// the brake is off.
+fn lock_unlock_run() -> (Run, f64) {
+    use hillsim::control::brake_law::{BrakeLaw, LawKind};
+    use hillsim::plant::{Drive, Inputs};
+    let p = truck();
+    let mut plant = Plant::new(p.clone()).unwrap();
+    let mut law = BrakeLaw::new(LawKind::Paper, &p, 1.2);
+    let dt = 1e-3;
+    let mut samples = Vec::new();
+    let mut events = Vec::new();
+    let mut worst = 0.0f64;
+    for i in 0..12_000 {
+        let t = i as f64 * dt;
+        let pulse = (5.0..5.4).contains(&t);
+        let pressure = law.pressure(plant.outputs().x, plant.outputs().m_k);
+        let inputs = Inputs {
+            drive: Drive::Fuel(0.4),
+            brake_pressure_bar: if pulse { 8.0 } else { pressure },
+        };
+        events.extend(plant.step(&inputs, dt).iter().map(|e| (e.t, e.kind)));
+        samples.push(*plant.outputs());
+        worst = worst.max(plant.ledger().residual_rel);
+    }
+    (
+        Run {
+            plant,
+            samples,
+            events,
+        },
+        worst,
+    )
+}
+
+#[test]
+fn fuel_clutch_locks_unlocks_and_locks_again_with_the_ledger_closed() {
+    let (r, worst) = lock_unlock_run();
+    let clutch: Vec<(f64, EventKind)> = r
+        .events
+        .iter()
+        .copied()
+        .filter(|(_, e)| matches!(e, EventKind::ClutchLocked | EventKind::ClutchUnlocked))
+        .collect();
+    eprintln!("clutch events: {clutch:?}");
+    let kinds: Vec<EventKind> = clutch.iter().map(|&(_, e)| e).collect();
+    assert_eq!(
+        kinds,
+        [
+            EventKind::ClutchLocked,
+            EventKind::ClutchUnlocked,
+            EventKind::ClutchLocked
+        ],
+        "{clutch:?}"
+    );
+    let (t_lock, t_unlock, t_relock) = (clutch[0].0, clutch[1].0, clutch[2].0);
+    assert!(t_lock < 5.0 && (5.0..5.4).contains(&t_unlock) && t_relock > t_unlock);
+    assert!(!r.last().flags.stalled && r.last().clutch_locked);
+    // Unlocked, the clutch slips; locked, it does not (D11).
+    let between = r.at(0.5 * (t_unlock + t_relock));
+    assert!(!between.clutch_locked && between.clutch_slip != 0.0);
+    assert!(r
+        .samples
+        .iter()
+        .filter(|s| s.clutch_locked)
+        .all(|s| s.clutch_slip == 0.0));
+    // The ledger closes at every step through the lock, the unlock and the second lock.
+    assert!(worst < 1e-3, "largest residual {worst:.3e}");
+    assert_energy(&r, "lock, unlock and lock again");
+    let l = r.plant.ledger();
+    assert!(l.e_clutch != 0.0 && l.e_radius != 0.0, "{l:?}");
 }
