@@ -13,7 +13,8 @@ use crate::sim::Sample;
 
 /// The columns, in order. The first fifteen are the plant's outputs of SPEC section 3 that a
 /// hill-start trace needs; the rest add what a bench user needs to read a run (pressure,
-/// stuck flag, engine and clutch, the P8/P9 flags).
+/// stuck flag, engine and clutch, the P8/P9 flags, and last the clutch slip speed
+/// `omega_e - u_tr omega_kw`, 0 while locked by D11).
 pub const COLUMNS: &[&str] = &[
     "t_s",
     "x_m",
@@ -37,6 +38,7 @@ pub const COLUMNS: &[&str] = &[
     "clutch_locked",
     "adhesion_exceeded",
     "creep_law_invalid",
+    "clutch_slip_radps",
 ];
 
 /// Writes `trace.csv`.
@@ -64,7 +66,7 @@ impl<W: Write> TraceWriter<W> {
         let b = |v: bool| u8::from(v);
         writeln!(
             self.out,
-            "{:.6},{:.9},{:.9},{:.9},{:.4},{:.4},{:.3},{:.3},{:.6},{:.6},{},{},{:.3},{:.3},{:.6},{:.4},{},{:.2},{:.3},{},{},{}",
+            "{:.6},{:.9},{:.9},{:.9},{:.4},{:.4},{:.3},{:.3},{:.6},{:.6},{},{},{:.3},{:.3},{:.6},{:.4},{},{:.2},{:.3},{},{},{},{:.6}",
             o.t,
             o.x,
             o.v,
@@ -87,6 +89,7 @@ impl<W: Write> TraceWriter<W> {
             b(o.clutch_locked),
             b(o.flags.adhesion_exceeded),
             b(o.flags.creep_law_invalid),
+            o.clutch_slip,
         )
     }
 
