@@ -5,7 +5,8 @@ Usage: scripts/compare-outputs.py BEFORE AFTER
 
 Every file present in either folder must be present in both. What is compared:
 * CSV: the same header and, cell by cell, the same value (numbers parsed and compared exactly,
-  so only a change of formatting that keeps the value passes);
+  so only a change of formatting that keeps the value passes); where columns were added or
+  removed, that is a difference, and the columns both have are still compared row by row;
 * JSON: the same document, numbers compared exactly; `wall_time_s` (wall-clock time) is left out;
 * candump logs: the same frames in the same order, timestamps compared relative to the first
   frame (the first one is the wall clock at start) to the microsecond;
@@ -39,16 +40,24 @@ def compare_csv(a, b):
     rb = b.read_text().splitlines()
     if len(ra) != len(rb):
         return f"{len(ra)} rows before, {len(rb)} after"
-    if ra[0] != rb[0]:
-        return f"header differs: {ra[0]!r} vs {rb[0]!r}"
-    cols = ra[0].split(",")
+    ca, cb = ra[0].split(","), rb[0].split(",")
+    common = [c for c in ca if c in cb]
+    added = [c for c in cb if c not in ca]
+    removed = [c for c in ca if c not in cb]
+    ia = [ca.index(c) for c in common]
+    ib = [cb.index(c) for c in common]
     for i, (la, lb) in enumerate(zip(ra[1:], rb[1:]), start=2):
-        ca, cb = la.split(","), lb.split(",")
-        if len(ca) != len(cb):
-            return f"line {i}: {len(ca)} cells before, {len(cb)} after"
-        for name, x, y in zip(cols, ca, cb):
-            if not same_value(num(x), num(y)):
-                return f"line {i}, column {name}: {x} before, {y} after"
+        xa, xb = la.split(","), lb.split(",")
+        if len(xa) != len(ca) or len(xb) != len(cb):
+            return f"line {i}: {len(xa)} cells before, {len(xb)} after"
+        for name, ja, jb in zip(common, ia, ib):
+            if not same_value(num(xa[ja]), num(xb[jb])):
+                return f"line {i}, column {name}: {xa[ja]} before, {xb[jb]} after"
+    if added or removed or ia != ib:
+        return (
+            f"columns changed (added {added}, removed {removed}); "
+            f"the {len(common)} common columns are equal in every row"
+        )
     return None
 
 
