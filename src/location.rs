@@ -9,10 +9,6 @@ use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-/// Exit code of the binary when an input file (DBC, vehicle, scenario, binding) is refused
-/// (project rule: a bad DBC or config is refused at start with exit code 2).
-pub const CONFIG_EXIT_CODE: i32 = 2;
-
 /// A position in a text file, both counted from 1; `col` counts characters, not bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Location {
@@ -80,11 +76,6 @@ impl LocatedError {
         }
     }
 
-    /// The process exit code for this error: always [`CONFIG_EXIT_CODE`] (2).
-    pub fn exit_code(&self) -> i32 {
-        CONFIG_EXIT_CODE
-    }
-
     /// The line, if the error has a place (1-based).
     pub fn line(&self) -> Option<usize> {
         self.location.map(|l| l.line)
@@ -130,7 +121,6 @@ mod tests {
     fn displays_as_path_line_col_message() {
         let e = LocatedError::at(Path::new("s.toml"), "x\ny = 1", 2..3, "bad `y`");
         assert_eq!(e.to_string(), "s.toml:2:1: bad `y`");
-        assert_eq!(e.exit_code(), 2);
         let e = LocatedError::file(Path::new("s.toml"), "cannot read");
         assert_eq!(e.to_string(), "s.toml: cannot read");
     }

@@ -1,4 +1,5 @@
-//! The `hillsim` command line: a thin layer that parses arguments and calls the library.
+//! The `hillsim` command line: a thin layer that parses arguments once, calls the library and
+//! maps the result to an exit code in one place (`cli::exit`).
 
 use std::process::ExitCode;
 
@@ -18,16 +19,22 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run an offline scenario faster than real time; write trace.csv, summary.json, plot.png.
+    #[command(after_help = cli::exit::HELP)]
     Sim(cli::sim::SimArgs),
     /// The plant with a scripted engine and the paper's brake ECU on an in-process bus.
+    #[command(after_help = cli::exit::HELP)]
     Demo(cli::demo::DemoArgs),
     /// The plant in real time on a CAN interface (vcan0, can0): serve a brake ECU.
+    #[command(after_help = cli::exit::HELP)]
     Run(cli::run::RunArgs),
     /// The reference brake ECU (a law of SPEC 10a) as a separate node on a CAN interface.
+    #[command(after_help = cli::exit::HELP)]
     Ecu(cli::ecu::EcuArgs),
     /// Scripted hill-start tests with pass/fail verdicts, JUnit and JSON reports.
+    #[command(after_help = cli::exit::HELP)]
     Test(cli::test::TestArgs),
     /// DBC files: check, decode and encode frames.
+    #[command(after_help = cli::exit::HELP)]
     Dbc(cli::dbc::DbcArgs),
 }
 
@@ -37,12 +44,12 @@ fn main() -> ExitCode {
         .with_writer(std::io::stderr)
         .init();
     let cli = Cli::parse();
-    match cli.command {
+    cli::exit::exit(match cli.command {
         Command::Sim(args) => cli::sim::run(&args),
         Command::Dbc(args) => cli::dbc::run(args),
         Command::Demo(args) => cli::demo::run(&args),
         Command::Run(args) => cli::run::run(&args),
         Command::Ecu(args) => cli::ecu::run(&args),
         Command::Test(args) => cli::test::run(&args),
-    }
+    })
 }

@@ -10,11 +10,11 @@
 
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::{Args, Subcommand};
 use serde_json::json;
 
+use super::exit::{refused, Outcome};
 use hillsim::codec::model::Multiplexing;
 use hillsim::codec::suggest::did_you_mean;
 use hillsim::codec::{load_file, CanId, Database, EncodeMode, Message};
@@ -61,20 +61,14 @@ enum DbcCommand {
 }
 
 /// Run `hillsim dbc ...`.
-pub fn run(args: DbcArgs) -> ExitCode {
+pub fn run(args: DbcArgs) -> anyhow::Result<Outcome> {
     let file = match &args.command {
         DbcCommand::Check { file, .. }
         | DbcCommand::Decode { file, .. }
         | DbcCommand::Encode { file, .. } => file,
     };
-    let db = match load_file(file) {
-        Ok(db) => db,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    match args.command {
+    let db = load_file(file)?;
+    Ok(match args.command {
         DbcCommand::Check { binding, .. } => {
             let code = check(&db);
             match binding {
@@ -87,17 +81,12 @@ pub fn run(args: DbcArgs) -> ExitCode {
             message,
             assignments,
             ..
-        } => match encode(&db, &message, &assignments) {
-            Ok(line) => {
-                println!("{line}");
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
-            }
-        },
-    }
+        } => {
+            let line = encode(&db, &message, &assignments).map_err(refused)?;
+            println!("{line}");
+            Outcome::Success
+        }
+    })
 }
 
 fn fmt_range(min: Option<f64>, max: Option<f64>) -> String {
@@ -107,7 +96,7 @@ fn fmt_range(min: Option<f64>, max: Option<f64>) -> String {
     }
 }
 
-fn check(db: &Database) -> ExitCode {
+fn check(db: &Database) -> Outcome {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(
         out,
@@ -192,10 +181,10 @@ fn check(db: &Database) -> ExitCode {
     for w in &db.warnings {
         let _ = writeln!(out, "warning: {}: {w}", db.source);
     }
-    ExitCode::SUCCESS
+    Outcome::Success
 }
 
-fn check_binding(db: &Database, path: &std::path::Path) -> ExitCode {
+fn check_binding(db: &Database, path: &std::path::Path) -> Outcome {
     use hillsim::codec::{Binding, BindingSpec};
     let spec = if path.as_os_str() == "builtin" {
         Ok(BindingSpec::builtin())
@@ -225,11 +214,11 @@ fn check_binding(db: &Database, path: &std::path::Path) -> ExitCode {
                     None => println!("    {:<24} {:?}  (not bound)", p.name(), p.direction()),
                 }
             }
-            ExitCode::SUCCESS
+            Outcome::Success
         }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(2)
+            Outcome::Refused
         }
     }
 }
@@ -248,47 +237,55 @@ pub struct Frame {
 /// Parse `ID#HEX`, `ID##<flags>HEX` as `cansend` does: exactly 3 hex digits before `#` are a
 /// standard (11-bit) identifier, exactly 8 an extended (29-bit) one, and any other count is
 /// refused; dots between data bytes are allowed.
-pub fn parse_frame(text: &str) -> Result<Frame, String> {
+pub fn parse_frame(text: &str) -> anyhow::Result<Frame> {
     let (id_text, rest) = text
         .split_once('#')
-        .ok_or_else(|| format!("\"{text}\": expected ID#HEX"))?;
+        .ok_or_else(|| anyhow::anyhow!("\"{text}\": expected ID#HEX"))?;
     let extended = match id_text.len() {
         3 => false,
         8 => true,
         _ => {
-            return Err(format!(
+            return Err(anyhow::anyhow!(
             "\"{text}\": expected a hex CAN ID of 3 (standard) or 8 (extended) digits before '#'"
         ))
         }
     };
     if !id_text.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(format!("\"{text}\": \"{id_text}\" is not a hex CAN ID"));
+        return Err(anyhow::anyhow!(
+            "\"{text}\": \"{id_text}\" is not a hex CAN ID"
+        ));
     }
-    let raw = u32::from_str_radix(id_text, 16).map_err(|e| format!("\"{text}\": {e}"))?;
+    let raw = u32::from_str_radix(id_text, 16).map_err(|e| anyhow::anyhow!("\"{text}\": {e}"))?;
     if !extended && raw > 0x7FF {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "\"{text}\": standard ID 0x{raw:03X} does not fit 11 bits (at most 7FF; write 8 digits for an extended ID)"
         ));
     }
     if extended && raw > 0x1FFF_FFFF {
-        return Err(format!("\"{text}\": extended ID above 0x1FFFFFFF"));
+        return Err(anyhow::anyhow!("\"{text}\": extended ID above 0x1FFFFFFF"));
     }
     let (fd, hex) = match rest.strip_prefix('#') {
         Some(r) => {
             let mut chars = r.chars();
             match chars.next() {
                 Some(c) if c.is_ascii_hexdigit() => (true, chars.as_str()),
-                _ => return Err(format!("\"{text}\": expected a flags digit after '##'")),
+                _ => {
+                    return Err(anyhow::anyhow!(
+                        "\"{text}\": expected a flags digit after '##'"
+                    ))
+                }
             }
         }
         None => (false, rest),
     };
     if hex.eq_ignore_ascii_case("R") || hex.starts_with(['R', 'r']) {
-        return Err(format!("\"{text}\": remote frames carry no data to decode"));
+        return Err(anyhow::anyhow!(
+            "\"{text}\": remote frames carry no data to decode"
+        ));
     }
     let digits: String = hex.chars().filter(|c| *c != '.').collect();
     if !digits.len().is_multiple_of(2) || !digits.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "\"{text}\": expected data as pairs of hex digits after '#'"
         ));
     }
@@ -296,7 +293,7 @@ pub fn parse_frame(text: &str) -> Result<Frame, String> {
         .map(|i| u8::from_str_radix(&digits[2 * i..2 * i + 2], 16).unwrap_or(0))
         .collect();
     if data.len() > 64 || (!fd && data.len() > 8) {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "\"{text}\": {} data bytes is too many for a {} frame",
             data.len(),
             if fd { "CAN FD" } else { "classic CAN" }
@@ -319,15 +316,17 @@ pub fn format_frame(id: CanId, data: &[u8], fd: bool) -> String {
     }
 }
 
-fn signal_values(m: &Message, data: &[u8]) -> Result<Vec<(usize, u64)>, String> {
+fn signal_values(m: &Message, data: &[u8]) -> anyhow::Result<Vec<(usize, u64)>> {
     let mut out = Vec::new();
     m.decode_bits(data, |i, bits| out.push((i, bits)))
         .map_err(|e| match e {
-            hillsim::codec::DecodeError::UnknownMultiplexerValue { signal, value } => format!(
-                "multiplexer {} has value {value}, which selects no signals",
-                m.signals[signal].name
-            ),
-            other => other.to_string(),
+            hillsim::codec::DecodeError::UnknownMultiplexerValue { signal, value } => {
+                anyhow::anyhow!(
+                    "multiplexer {} has value {value}, which selects no signals",
+                    m.signals[signal].name
+                )
+            }
+            other => other.into(),
         })?;
     Ok(out)
 }
@@ -349,7 +348,7 @@ fn decode_line(db: &Database, frame: &Frame, ts: Option<&str>, json: bool) -> (S
         Err(e) => {
             if json {
                 (
-                    json!({"timestamp": ts, "id": frame.id.to_string(), "message": m.name, "error": e})
+                    json!({"timestamp": ts, "id": frame.id.to_string(), "message": m.name, "error": e.to_string()})
                         .to_string(),
                     false,
                 )
@@ -397,7 +396,7 @@ fn decode_line(db: &Database, frame: &Frame, ts: Option<&str>, json: bool) -> (S
     }
 }
 
-fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
+fn decode(db: &Database, frames: &[String], json: bool) -> Outcome {
     let mut out = std::io::stdout().lock();
     let mut failed = 0usize;
     if !frames.is_empty() {
@@ -407,7 +406,7 @@ fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
                 Ok(fr) => parsed.push(fr),
                 Err(e) => {
                     eprintln!("error: {e}");
-                    return ExitCode::from(2);
+                    return Outcome::Refused;
                 }
             }
         }
@@ -461,16 +460,16 @@ fn decode(db: &Database, frames: &[String], json: bool) -> ExitCode {
     }
     if failed > 0 {
         eprintln!("{failed} line(s) or frame(s) could not be decoded");
-        ExitCode::from(1)
+        Outcome::Failed
     } else {
-        ExitCode::SUCCESS
+        Outcome::Success
     }
 }
 
 /// Encode `message` from `SIGNAL=VALUE` assignments into a `cansend` line.
-pub fn encode(db: &Database, message: &str, assignments: &[String]) -> Result<String, String> {
+pub fn encode(db: &Database, message: &str, assignments: &[String]) -> anyhow::Result<String> {
     let m = db.message_by_name(message).ok_or_else(|| {
-        format!(
+        anyhow::anyhow!(
             "no message {message} in {}{}",
             db.source,
             did_you_mean(message, db.messages.iter().map(|m| m.name.as_str()))
@@ -480,9 +479,9 @@ pub fn encode(db: &Database, message: &str, assignments: &[String]) -> Result<St
     for a in assignments {
         let (name, value) = a
             .split_once('=')
-            .ok_or_else(|| format!("\"{a}\": expected SIGNAL=VALUE"))?;
+            .ok_or_else(|| anyhow::anyhow!("\"{a}\": expected SIGNAL=VALUE"))?;
         let i = m.signal_index(name).ok_or_else(|| {
-            format!(
+            anyhow::anyhow!(
                 "message {} has no signal {name}{}",
                 m.name,
                 did_you_mean(name, m.signals.iter().map(|s| s.name.as_str()))
@@ -494,33 +493,32 @@ pub fn encode(db: &Database, message: &str, assignments: &[String]) -> Result<St
             Err(_) => match s.choice_value(value.trim()) {
                 Some(raw) => raw as f64 * s.factor + s.offset,
                 None => {
-                    return Err(format!(
+                    return Err(anyhow::anyhow!(
                         "signal {name}: \"{value}\" is neither a number nor one of its values{}",
                         did_you_mean(value, s.choices.iter().map(|(_, n)| n.as_str()))
                     ))
                 }
             },
         };
-        s.encode_strict(v).map_err(|e| e.to_string())?;
+        s.encode_strict(v)?;
         given[i] = Some(v);
     }
     let value_of = |i: usize| given[i];
     for (i, s) in m.signals.iter().enumerate() {
-        let active = m
-            .is_active_with(i, EncodeMode::Saturate, &value_of)
-            .map_err(|e| e.to_string())?;
+        let active = m.is_active_with(i, EncodeMode::Saturate, &value_of)?;
         if given[i].is_some() && !active {
             let (p, _) = s.mux.parent.as_ref().map_or((0, ()), |(p, _)| (*p, ()));
-            return Err(format!(
+            return Err(anyhow::anyhow!(
                 "signal {} is not selected by the value of multiplexer {}",
-                s.name, m.signals[p].name
+                s.name,
+                m.signals[p].name
             ));
         }
         if active && s.mux.is_multiplexer && !s.mux.known_values.is_empty() {
             let bits = s.encode_saturating(given[i].unwrap_or(s.offset));
             let v = s.raw_int(bits) as u64;
             if !s.mux.known_values.iter().any(|&(a, b)| a <= v && v <= b) {
-                return Err(format!(
+                return Err(anyhow::anyhow!(
                     "multiplexer {}: value {v} selects no signals",
                     s.name
                 ));
@@ -528,8 +526,7 @@ pub fn encode(db: &Database, message: &str, assignments: &[String]) -> Result<St
         }
     }
     let mut out = vec![0u8; m.length];
-    m.encode(&mut out, EncodeMode::Saturate, value_of)
-        .map_err(|e| e.to_string())?;
+    m.encode(&mut out, EncodeMode::Saturate, value_of)?;
     Ok(format_frame(m.id, &out, m.is_fd))
 }
 

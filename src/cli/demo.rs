@@ -10,11 +10,12 @@
 
 use std::path::PathBuf;
 
+use super::exit::{refused, Outcome};
 use hillsim::time::MonoTime;
-use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
 
+use anyhow::Context;
 use clap::Args;
 
 use hillsim::bus::VirtualBus;
@@ -92,50 +93,28 @@ impl Watcher {
     }
 }
 
-fn ecus(bench: &Bench, torque: f64) -> Result<(EngineEcu, BrakeEcu), String> {
-    let ramp =
-        Table::new(vec![(0.0, 0.0), (10.0, torque)]).map_err(|e| format!("--torque: {e}"))?;
+fn ecus(bench: &Bench, torque: f64) -> anyhow::Result<(EngineEcu, BrakeEcu)> {
+    let ramp = Table::new(vec![(0.0, 0.0), (10.0, torque)])
+        .map_err(|e| refused(format!("--torque: {e}")))?;
     let engine = EngineEcu::new(&bench.db, ramp, TorqueKind::Wheel, bench.vehicle.clone());
     let brake = BrakeEcu::new(&bench.db, LawKind::Paper, bench.vehicle.clone(), 1.2);
     match (engine, brake) {
         (Ok(e), Ok(b)) => Ok((e, b)),
-        (Err(e), _) | (_, Err(e)) => Err(format!("dbc/hillsim.dbc: {e}")),
+        (Err(e), _) | (_, Err(e)) => Err(refused(format!("dbc/hillsim.dbc: {e}"))),
     }
 }
 
 /// Runs the command.
-pub fn run(args: &DemoArgs) -> ExitCode {
+pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
     if !(args.duration > 0.0 && args.duration.is_finite()) {
-        eprintln!("error: --duration must be a positive number of seconds");
-        return ExitCode::from(2);
+        return Err(refused("--duration must be a positive number of seconds"));
     }
     let vehicle = VehicleParams::default();
     let bench = Bench::builtin(vehicle.clone());
-    let (engine, brake) = match ecus(&bench, args.torque) {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let plant0 = match Plant::new(vehicle) {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let mut rec = match Recorder::create(&args.out) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!(
-                "error: cannot write to {}: {}",
-                args.out.display(),
-                e.reason()
-            );
-            return ExitCode::from(1);
-        }
-    };
+    let (engine, brake) = ecus(&bench, args.torque)?;
+    let plant0 = Plant::new(vehicle)?;
+    let mut rec = Recorder::create(&args.out)
+        .map_err(|e| anyhow::anyhow!("cannot write to {}: {}", args.out.display(), e.reason()))?;
     rec.row(&Sample::offline(*plant0.outputs(), 0.0));
     let analysis = Analysis::new(plant0.e(), plant0.m_k_roll(), plant0.outputs());
     let log_path = args.out.join("demo.log");
@@ -144,13 +123,8 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     } else {
         WallClock::new(MonoTime::now(), SystemTime::now())
     };
-    let log = match CandumpLog::create(&log_path, "vbus0", wall) {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("error: cannot write {}: {e}", log_path.display());
-            return ExitCode::from(1);
-        }
-    };
+    let log = CandumpLog::create(&log_path, "vbus0", wall)
+        .with_context(|| format!("cannot write {}", log_path.display()))?;
     println!(
         "hillsim demo: 9,500 kg truck on 10 degrees; the engine ramps the wheel torque to {:.0} N m \
          over 10 s; the brake ECU runs the paper's law (SPEC 10a); all over CAN frames on an \
@@ -181,13 +155,7 @@ pub fn run(args: &DemoArgs) -> ExitCode {
         )
     };
     drop(handle);
-    let bus_line = match result {
-        Ok(line) => line,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    let bus_line = result?;
     let lines = log.finish().unwrap_or(0);
     let (ledger, ticks) = (watcher.ledger, watcher.ticks);
     let summary = watcher.analysis.finish(ledger);
@@ -199,18 +167,20 @@ pub fn run(args: &DemoArgs) -> ExitCode {
         ended_by_stall: false,
         summary: &summary,
     };
-    if let Err(e) = watcher.rec.finish(
-        "hillsim demo: paper's brake law, wheel-torque ramp, over CAN frames",
-        &PlotMarks::default(),
-        Some(&doc),
-    ) {
-        eprintln!(
-            "error: cannot write the results in {}: {}",
-            args.out.display(),
-            e.reason()
-        );
-        return ExitCode::from(1);
-    }
+    watcher
+        .rec
+        .finish(
+            "hillsim demo: paper's brake law, wheel-torque ramp, over CAN frames",
+            &PlotMarks::default(),
+            Some(&doc),
+        )
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "cannot write the results in {}: {}",
+                args.out.display(),
+                e.reason()
+            )
+        })?;
     print!(
         "{}",
         digest(
@@ -228,7 +198,7 @@ pub fn run(args: &DemoArgs) -> ExitCode {
         args.out.display(),
         wall0.elapsed().as_secs_f64()
     );
-    ExitCode::SUCCESS
+    Ok(Outcome::Success)
 }
 
 fn run_fast(
@@ -238,7 +208,7 @@ fn run_fast(
     duration: f64,
     log: &LogHandle,
     w: &mut Watcher,
-) -> Result<String, String> {
+) -> anyhow::Result<String> {
     let mut ecus: Vec<Box<dyn EcuNode>> = vec![Box::new(engine), Box::new(brake)];
     let cfg = LockstepConfig {
         dt_s: DT,
@@ -246,8 +216,7 @@ fn run_fast(
     };
     let r = run_lockstep(bench, &mut ecus, cfg, &mut NoFaults, Some(log), |v| {
         w.observe(v.snapshot, v.events)
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     Ok(format!(
         "  bus: {} frames ({} received by the plant, {} sent by it)\n",
         r.frames_on_bus,
@@ -263,8 +232,8 @@ fn run_real_time(
     duration: f64,
     log: LogHandle,
     w: &mut Watcher,
-) -> Result<String, String> {
-    let runtime = io_runtime()?;
+) -> anyhow::Result<String> {
+    let runtime = io_runtime().context("cannot start the I/O runtime")?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
     let outcome = std::thread::scope(|scope| {
         scope.spawn(move || {

@@ -7,10 +7,11 @@
 //! a bad vehicle file or an interface that cannot be opened). It must not hold the law itself.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
+use anyhow::Context;
 use clap::Args;
 
+use super::exit::{refused, Outcome};
 use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
 use hillsim::codec::builtin_database;
 use hillsim::config::load_vehicle;
@@ -40,43 +41,29 @@ pub struct EcuArgs {
 }
 
 /// Runs the command.
-pub fn run(args: &EcuArgs) -> ExitCode {
-    let refuse = |what: String| {
-        eprintln!("error: {what}");
-        ExitCode::from(2)
-    };
+pub fn run(args: &EcuArgs) -> anyhow::Result<Outcome> {
     let vehicle = match &args.vehicle {
-        Some(p) => match load_vehicle(p) {
-            Ok(v) => v,
-            Err(e) => return refuse(e.to_string()),
-        },
+        Some(p) => load_vehicle(p)?,
         None => VehicleParams::default(),
     };
     if !(args.hold_factor > 0.0 && args.hold_factor.is_finite()) {
-        return refuse("--hold-factor must be a positive number".into());
+        return Err(refused("--hold-factor must be a positive number"));
     }
     if !socketcan_available() {
-        return refuse(format!(
+        return Err(refused(format!(
             "cannot open {}: this kernel has no SocketCAN (errno 97); see scripts/vcan-vm.sh",
             args.interface
-        ));
+        )));
     }
-    let ecu = match BrakeEcu::new(&builtin_database(), args.law, vehicle, args.hold_factor) {
-        Ok(e) => e,
-        Err(e) => return refuse(e.to_string()),
-    };
-    let runtime = match tokio::runtime::Builder::new_current_thread()
+    let ecu =
+        BrakeEcu::new(&builtin_database(), args.law, vehicle, args.hold_factor).map_err(refused)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-    {
-        Ok(r) => r,
-        Err(e) => return refuse(format!("cannot start the I/O runtime: {e}")),
-    };
+        .context("cannot start the I/O runtime")?;
     runtime.block_on(async {
-        let bus = match SocketCanBus::open(SocketCanConfig::new(&args.interface)) {
-            Ok(b) => b,
-            Err(e) => return refuse(format!("cannot open {}: {e}", args.interface)),
-        };
+        let bus = SocketCanBus::open(SocketCanConfig::new(&args.interface))
+            .map_err(|e| refused(format!("cannot open {}: {e}", args.interface)))?;
         eprintln!(
             "hillsim ecu: {:?} brake law on {}",
             args.law, args.interface
@@ -91,6 +78,6 @@ pub fn run(args: &EcuArgs) -> ExitCode {
                 "still holding"
             }
         );
-        ExitCode::SUCCESS
+        Ok(Outcome::Success)
     })
 }

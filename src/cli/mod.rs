@@ -6,6 +6,7 @@
 pub mod dbc;
 pub mod demo;
 pub mod ecu;
+pub mod exit;
 pub mod run;
 pub mod sim;
 pub mod stop;

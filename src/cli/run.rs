@@ -8,11 +8,12 @@
 
 use std::path::PathBuf;
 
+use super::exit::{refused, Outcome};
 use hillsim::time::MonoTime;
-use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, SystemTime};
 
+use anyhow::Context;
 use clap::Args;
 
 use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
@@ -79,57 +80,38 @@ pub struct RunArgs {
     pub transmit: TransmitMode,
 }
 
-fn refuse(what: impl std::fmt::Display) -> ExitCode {
-    eprintln!("error: {what}");
-    ExitCode::from(2)
-}
-
 /// Runs the command.
-pub fn run(args: &RunArgs) -> ExitCode {
+pub fn run(args: &RunArgs) -> anyhow::Result<Outcome> {
     if !(args.dt > 0.0 && args.dt <= 0.1) {
-        return refuse(format!(
+        return Err(refused(format!(
             "--dt {}: must be above 0 and at most 0.1 s",
             args.dt
-        ));
+        )));
     }
     if !(args.timeout_cycles > 0.0 && args.timeout_cycles.is_finite()) {
-        return refuse("--timeout-cycles must be a positive number");
+        return Err(refused("--timeout-cycles must be a positive number"));
     }
     let vehicle = match &args.vehicle {
-        Some(p) => match load_vehicle(p) {
-            Ok(v) => v,
-            Err(e) => return refuse(e),
-        },
+        Some(p) => load_vehicle(p)?,
         None => VehicleParams::default(),
     };
-    let mut bench = match Bench::load(args.dbc.as_deref(), args.binding.as_deref(), vehicle) {
-        Ok(b) => b,
-        Err(e) => return refuse(e),
-    };
+    let mut bench = Bench::load(args.dbc.as_deref(), args.binding.as_deref(), vehicle)?;
     bench.policy = args.timeout_policy;
     bench.timeout_cycles = args.timeout_cycles;
     if !socketcan_available() {
-        return refuse(format!(
+        return Err(refused(format!(
             "cannot open {}: this kernel has no SocketCAN (socket(AF_CAN) fails with errno 97). \
              Run `hillsim demo` for the in-process bus, or scripts/vcan-vm.sh to get a vcan0 in a VM",
             args.interface
-        ));
+        )));
     }
-    let runtime = match io_runtime() {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
-    };
+    let runtime = io_runtime().context("cannot start the I/O runtime")?;
     runtime.block_on(run_async(args, bench))
 }
 
-async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
-    let bus = match SocketCanBus::open(SocketCanConfig::new(&args.interface).with_fd(args.fd)) {
-        Ok(b) => b,
-        Err(e) => return refuse(format!("cannot open {}: {e}", args.interface)),
-    };
+async fn run_async(args: &RunArgs, bench: Bench) -> anyhow::Result<Outcome> {
+    let bus = SocketCanBus::open(SocketCanConfig::new(&args.interface).with_fd(args.fd))
+        .map_err(|e| refused(format!("cannot open {}: {e}", args.interface)))?;
     let log = match &args.log {
         Some(p) => match CandumpLog::create(
             p,
@@ -137,7 +119,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
             WallClock::new(MonoTime::now(), SystemTime::now()),
         ) {
             Ok(l) => Some(l),
-            Err(e) => return refuse(format!("cannot write {}: {e}", p.display())),
+            Err(e) => return Err(refused(format!("cannot write {}: {e}", p.display()))),
         },
         None => None,
     };
@@ -145,7 +127,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
     let trace = match &args.trace {
         Some(p) => match TraceWriter::create(p) {
             Ok(w) => Some((p.clone(), w)),
-            Err(e) => return refuse(format!("cannot write {}: {e}", p.display())),
+            Err(e) => return Err(refused(format!("cannot write {}: {e}", p.display()))),
         },
         None => None,
     };
@@ -181,12 +163,12 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
         session = session.log(l.handle());
     }
     let outcome = session.run(bus, stop).await;
-    let mut code = ExitCode::SUCCESS;
+    let mut code = Outcome::Success;
     let outcome = match outcome {
         Ok(o) => Some(o),
         Err(e) => {
             eprintln!("error: {e}");
-            code = ExitCode::from(1);
+            code = Outcome::Failed;
             None
         }
     };
@@ -200,7 +182,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
             ),
             Err(e) => {
                 eprintln!("error: the log was not completed: {e}");
-                code = ExitCode::from(1);
+                code = Outcome::Failed;
             }
         }
     }
@@ -208,13 +190,16 @@ async fn run_async(args: &RunArgs, bench: Bench) -> ExitCode {
         Ok(Ok(())) => {}
         Ok(Err(e)) => {
             eprintln!("error: {e}");
-            code = ExitCode::from(1);
+            code = Outcome::Failed;
         }
-        Err(_) => code = ExitCode::from(1),
+        Err(_) => {
+            eprintln!("error: the trace writer panicked");
+            code = Outcome::Failed;
+        }
     }
     if let Some(o) = outcome {
         print!("{}", telemetry_text(&o));
         println!("TELEMETRY {}", telemetry_json(&o));
     }
-    code
+    Ok(code)
 }

@@ -7,10 +7,10 @@
 //! runs, `hillsim::report::recorder` writes.
 
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 use clap::Args;
 
+use super::exit::{refused, Outcome};
 use hillsim::config::load_scenario;
 use hillsim::report::plot::PlotMarks;
 use hillsim::report::recorder::{plot_title, Recorder};
@@ -29,42 +29,24 @@ pub struct SimArgs {
 }
 
 /// Runs the command.
-pub fn run(args: &SimArgs) -> ExitCode {
-    let scenario = match load_scenario(&args.scenario) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
+pub fn run(args: &SimArgs) -> anyhow::Result<Outcome> {
+    let scenario = load_scenario(&args.scenario)?;
     let needs = scenario.needs_bus();
     if !needs.is_empty() {
-        eprintln!(
-            "error: {}: hillsim sim runs without a bus, and this scenario needs one: {} (run it \
-             with hillsim test -i IFACE)",
+        return Err(refused(format!(
+            "{}: hillsim sim runs without a bus, and this scenario needs one: {} (run it with \
+             hillsim test -i IFACE)",
             args.scenario.display(),
             needs.join("; ")
-        );
-        return ExitCode::from(2);
+        )));
     }
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    let mut rec = match Recorder::create(&out) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
-        }
-    };
-    let result = match run_scenario(&scenario, |s| rec.row(s)) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {}: {e}", args.scenario.display());
-            return ExitCode::from(2);
-        }
-    };
+    let mut rec = Recorder::create(&out)?;
+    let result = run_scenario(&scenario, |s| rec.row(s))
+        .map_err(|e| refused(format!("{}: {e}", args.scenario.display())))?;
     let doc = SummaryDoc {
         scenario: &scenario.name,
         scenario_file: scenario.path.display().to_string(),
@@ -76,10 +58,7 @@ pub fn run(args: &SimArgs) -> ExitCode {
     let (trace_path, summary_path, plot_path) =
         (rec.trace_path(), rec.summary_path(), rec.plot_path());
     let title = plot_title(&scenario.name, &scenario.description);
-    if let Err(e) = rec.finish(&title, &PlotMarks::default(), Some(&doc)) {
-        eprintln!("error: {e}");
-        return ExitCode::from(1);
-    }
+    rec.finish(&title, &PlotMarks::default(), Some(&doc))?;
     print!("{}", digest(&scenario.name, &result));
     println!(
         "  wrote {}, {} and {}",
@@ -87,5 +66,5 @@ pub fn run(args: &SimArgs) -> ExitCode {
         summary_path.display(),
         plot_path.display()
     );
-    ExitCode::SUCCESS
+    Ok(Outcome::Success)
 }

@@ -7,16 +7,16 @@
 //! `testing::evaluate`.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use clap::Args;
 
+use super::exit::{refused, Outcome};
 use hillsim::config::{DriveInput, EcuSpec, Scenario};
-use hillsim::report::batch::run_batch;
+use hillsim::report::batch::{run_batch, BatchOutcome};
 use hillsim::sim::Sample;
 use hillsim::testing::bus_runner::record_bus;
 use hillsim::testing::virtual_runner::record_virtual;
-use hillsim::testing::{OfflineRunner, TestRecord, TestRunner};
+use hillsim::testing::{OfflineRunner, RunError, TestRecord, TestRunner};
 
 /// Arguments of `hillsim test`.
 #[derive(Debug, Args)]
@@ -81,7 +81,7 @@ impl TestRunner for VirtualRunner {
             })
     }
 
-    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
+    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, RunError> {
         record_virtual(s, row)
     }
 }
@@ -94,22 +94,21 @@ impl TestRunner for BusRunner {
         fuel_refusal(s).or_else(|| pressure_table_refusal(s))
     }
 
-    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
+    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, RunError> {
         record_bus(s, &self.0, row)
     }
 }
 
 /// Runs the command.
-pub fn run(args: &TestArgs) -> ExitCode {
+pub fn run(args: &TestArgs) -> anyhow::Result<Outcome> {
     let bus;
     let runner: &dyn TestRunner = match (&args.interface, args.offline) {
         (Some(iface), _) => {
             if !hillsim::bus::socketcan_available() {
-                eprintln!(
-                    "error: cannot use {iface}: this kernel has no SocketCAN (errno 97); run \
-                     with --virtual, or in the VM of scripts/vcan-vm.sh"
-                );
-                return ExitCode::from(2);
+                return Err(refused(format!(
+                    "cannot use {iface}: this kernel has no SocketCAN (errno 97); run with \
+                     --virtual, or in the VM of scripts/vcan-vm.sh"
+                )));
             }
             bus = BusRunner(iface.clone());
             &bus
@@ -117,12 +116,16 @@ pub fn run(args: &TestArgs) -> ExitCode {
         (None, true) => &OfflineRunner,
         (None, false) => &VirtualRunner,
     };
-    let code = run_batch(
+    let outcome = run_batch(
         &args.scenarios,
         runner,
         args.junit.as_deref(),
         args.json.as_deref(),
         args.out.as_deref(),
     );
-    ExitCode::from(u8::try_from(code).unwrap_or(1))
+    Ok(match outcome {
+        BatchOutcome::Passed => Outcome::Success,
+        BatchOutcome::Failed => Outcome::Failed,
+        BatchOutcome::Refused => Outcome::Refused,
+    })
 }

@@ -42,7 +42,7 @@ mod values;
 mod vehicle;
 
 pub use assertion::{Assertion, Check, InputSel, DEFAULT_JERK_WINDOW_S};
-pub use error::{ConfigError, Location, CONFIG_EXIT_CODE};
+pub use error::{ConfigError, Location};
 pub use fault::{CorruptMode, Fault, FaultKind, MessageDirection, Rate, Window};
 pub use inputs::{
     BrakeInput, DriveInput, EcuSpec, LawKind, TorqueKind, DEFAULT_HOLD_FACTOR, DEFAULT_STARTUP_S,

@@ -13,6 +13,7 @@ pub mod task;
 
 pub use brake::BrakeEcu;
 pub use engine::EngineEcu;
+pub use signals::MissingSignal;
 
 use crate::bus::{Frame, TimestampedFrame};
 

@@ -3,8 +3,6 @@
 //!
 //! Owns the look-up of signal names once, at construction. It must not hold any ECU logic.
 
-use std::fmt;
-
 use crate::bus::Frame;
 use crate::codec::{Database, EncodeMode, Message};
 
@@ -16,16 +14,9 @@ pub struct MessageIo {
 }
 
 /// A message or signal an ECU needs is not in the DBC.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the DBC has no {0}")]
 pub struct MissingSignal(pub String);
-
-impl fmt::Display for MissingSignal {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "the DBC has no {}", self.0)
-    }
-}
-
-impl std::error::Error for MissingSignal {}
 
 impl MessageIo {
     /// Resolves `message` and its `signals` by name.

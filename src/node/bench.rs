@@ -13,6 +13,7 @@ use crate::codec::{
 };
 use crate::plant::VehicleParams;
 
+use super::error::BenchError;
 use super::timeouts::{TimeoutPolicy, DEFAULT_TIMEOUT_CYCLES};
 
 /// Everything a plant node needs to know before it starts.
@@ -60,24 +61,22 @@ impl Bench {
         dbc: Option<&Path>,
         binding: Option<&Path>,
         vehicle: VehicleParams,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, BenchError> {
         let mut bench = Bench::builtin(vehicle);
         let db = match dbc {
-            Some(path) => load_file(path).map_err(|e| e.to_string())?,
+            Some(path) => load_file(path)?,
             None => bench.db.clone(),
         };
         let spec = match (binding, dbc) {
-            (Some(path), _) => BindingSpec::from_file(path).map_err(|e| e.to_string())?,
+            (Some(path), _) => BindingSpec::from_file(path)?,
             (None, None) => BindingSpec::builtin(),
             (None, Some(path)) => {
-                return Err(format!(
-                    "{}: a DBC of your own needs a binding file (--binding): which signal \
-                     carries which plant port; see dbc/hillsim-binding.toml",
-                    path.display()
-                ))
+                return Err(BenchError::MissingBinding {
+                    dbc: path.to_path_buf(),
+                })
             }
         };
-        bench.binding = Binding::resolve(&db, &spec).map_err(|e| e.to_string())?;
+        bench.binding = Binding::resolve(&db, &spec)?;
         bench.db = db;
         Ok(bench)
     }

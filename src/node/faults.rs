@@ -59,14 +59,9 @@ struct Active {
 }
 
 /// A fault that cannot be applied to this DBC.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
 pub struct FaultError(pub String);
-
-impl std::fmt::Display for FaultError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
 
 /// Applies a scenario's faults to the plant's frames.
 pub struct FaultInjector {

@@ -10,6 +10,7 @@
 pub mod bench;
 pub mod candump;
 pub mod core;
+mod error;
 pub mod faults;
 pub mod inputs;
 pub mod lockstep;
@@ -19,3 +20,5 @@ pub mod session;
 pub mod telemetry;
 pub mod timeouts;
 pub mod transmit;
+
+pub use error::{BenchError, NodeError};

@@ -24,6 +24,7 @@ use crate::time::MonoTime;
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::{OutputSnapshot, PlantCore};
+use super::error::NodeError;
 use super::inputs::{RxCounts, RxOutcome, RxSupervisor};
 use super::lockstep::PlantFrameFilter;
 use super::timeouts::InputTimeouts;
@@ -85,12 +86,11 @@ pub async fn run_node<T: Transport, F: PlantFrameFilter + Send + 'static>(
     snapshots: Option<mpsc::Sender<OutputSnapshot>>,
     filter: Arc<Mutex<F>>,
     shutdown: Shutdown,
-) -> Result<NodeOutcome, String> {
+) -> Result<NodeOutcome, NodeError> {
     let (tx, mut rx) = transport.split();
     let start = MonoTime::now();
     let timeouts = InputTimeouts::new(&bench.db, &bench.binding, bench.timeout_cycles, start);
-    let core =
-        PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy).map_err(|e| e.to_string())?;
+    let core = PlantCore::new(bench.vehicle.clone(), timeouts, bench.policy)?;
     let initial = core.output();
     let (mut input_w, input_r) = mailbox(Default::default());
     let (output_w, mut output_r) = mailbox(Snapshot::initial(&core));
@@ -118,14 +118,19 @@ pub async fn run_node<T: Transport, F: PlantFrameFilter + Send + 'static>(
             let hook = TickTransmit::new(out);
             let running =
                 RealTimeLoop::spawn_with(loop_cfg, core, input_r, output_w, shutdown.clone(), hook)
-                    .map_err(|e| format!("cannot start the physics thread: {e}"))?;
+                    .map_err(|source| NodeError::Spawn {
+                        what: "physics",
+                        source,
+                    })?;
             (Running::Tick(running), None)
         }
         TransmitMode::Thread => {
             let running = RealTimeLoop::spawn(loop_cfg, core, input_r, output_w, shutdown.clone())
-                .map_err(|e| format!("cannot start the physics thread: {e}"))?;
-            let scheduler = TxScheduler::new(tx_plan_messages(out.messages(), true))
-                .map_err(|e| e.to_string())?;
+                .map_err(|source| NodeError::Spawn {
+                    what: "physics",
+                    source,
+                })?;
+            let scheduler = TxScheduler::new(tx_plan_messages(out.messages(), true))?;
             let tx_stop = shutdown.clone().wait_owned();
             let tx_priority = cfg.rt_priority.map(|p| (p - 1).max(1));
             let mut out = out;
@@ -148,7 +153,10 @@ pub async fn run_node<T: Transport, F: PlantFrameFilter + Send + 'static>(
                         });
                     report.map(|r| (r, out.last()))
                 })
-                .map_err(|e| format!("cannot start the transmit thread: {e}"))?;
+                .map_err(|source| NodeError::Spawn {
+                    what: "transmit",
+                    source,
+                })?;
             (Running::Thread(running), Some(thread))
         }
     };
@@ -202,24 +210,30 @@ pub async fn run_node<T: Transport, F: PlantFrameFilter + Send + 'static>(
     });
 
     shutdown.wait().await;
-    let rx_counts = rx_task.await.map_err(|e| e.to_string())?;
+    let rx_counts = rx_task.await.map_err(|e| task_failed("receive task", &e))?;
     let (loop_report, tx_report, last) = match (physics, tx_thread) {
         (Running::Tick(running), _) => {
             let (loop_report, hook) = tokio::task::spawn_blocking(move || running.join_with_hook())
                 .await
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| task_failed("physics thread", &e))?;
             let (tx_report, last) = hook.finish();
             (loop_report, tx_report, last)
         }
         (Running::Thread(running), thread) => {
             let (tx_report, last) = thread
-                .ok_or("the transmit thread was not started")?
+                .ok_or(NodeError::Task {
+                    what: "transmit thread",
+                    failure: "was not started".into(),
+                })?
                 .join()
-                .map_err(|_| "the transmit thread panicked".to_string())?
-                .map_err(|e| e.to_string())?;
+                .map_err(|_| NodeError::Task {
+                    what: "transmit thread",
+                    failure: "panicked".into(),
+                })?
+                .map_err(NodeError::Transmit)?;
             let loop_report = tokio::task::spawn_blocking(move || running.join())
                 .await
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| task_failed("physics thread", &e))?;
             (loop_report, tx_report, last)
         }
     };
@@ -245,5 +259,17 @@ impl<T: CanTx + 'static> Running<T> {
             Running::Tick(r) => r.rt_outcome(),
             Running::Thread(r) => r.rt_outcome(),
         }
+    }
+}
+
+/// A task that panicked or was cancelled, as a [`NodeError`].
+fn task_failed(what: &'static str, e: &tokio::task::JoinError) -> NodeError {
+    NodeError::Task {
+        what,
+        failure: if e.is_panic() {
+            "panicked".into()
+        } else {
+            "was cancelled".into()
+        },
     }
 }

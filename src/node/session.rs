@@ -21,17 +21,17 @@ use crate::rt::Shutdown;
 use super::bench::Bench;
 use super::candump::LogHandle;
 use super::core::OutputSnapshot;
+use super::error::NodeError;
 use super::lockstep::{NoFaults, PlantFrameFilter};
 use super::realtime::{run_node, NodeConfig, NodeOutcome};
 
 /// The tokio runtime of a session's I/O side: two workers (the receive task, the ECUs, the
 /// log), the physics thread and the transmit thread being threads of their own.
-pub fn io_runtime() -> Result<Runtime, String> {
+pub fn io_runtime() -> std::io::Result<Runtime> {
     tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
-        .map_err(|e| format!("cannot start the I/O runtime: {e}"))
 }
 
 /// A real-time run of the plant node and the ECUs around it.
@@ -114,7 +114,7 @@ impl<'a, F: PlantFrameFilter + Send + 'static> Session<'a, F> {
         self,
         transport: T,
         stop: impl Future<Output = ()>,
-    ) -> Result<NodeOutcome, String> {
+    ) -> Result<NodeOutcome, NodeError> {
         let shutdown = self.shutdown.clone();
         let node = run_node(
             self.bench,

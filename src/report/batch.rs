@@ -5,10 +5,10 @@
 //! runs (a bad file, a scenario without assertions or one the runner cannot run, or two
 //! scenarios of one name refuse the batch: exit 2); each is run, judged and reported (a line
 //! per assertion, and under the output folder, through `super::recorder`, a trace and a plot
-//! with the limits drawn in); the JUnit and JSON reports at the end; exit 0 when all pass, 1
-//! when any assertion fails or a report cannot be written. It must not run or judge a
-//! scenario itself: a `TestRunner` (offline, virtual time, a bus) runs, `crate::testing`
-//! judges.
+//! with the limits drawn in); the JUnit and JSON reports at the end; the [`BatchOutcome`]:
+//! passed when all pass, failed when any assertion fails or a report cannot be written. It must
+//! not run or judge a scenario itself: a `TestRunner` (offline, virtual time, a bus) runs,
+//! `crate::testing` judges; nor choose exit codes: the binary maps the outcome to one.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -18,15 +18,20 @@ use super::json::write_json;
 use super::junit::write_junit;
 use super::limits::limit_marks;
 use super::recorder::{plot_title, Recorder};
-use crate::config::{load_test_scenario, Scenario, CONFIG_EXIT_CODE};
-use crate::testing::{evaluate, OfflineRunner, ScenarioResult, TestRunner};
+use crate::config::{load_test_scenario, Scenario};
+use crate::testing::{evaluate, OfflineRunner, RunError, ScenarioResult, TestRunner};
 
-/// Exit code: every assertion of every scenario passed.
-pub const EXIT_PASS: i32 = 0;
-/// Exit code: an assertion failed, or a report could not be written.
-pub const EXIT_FAIL: i32 = 1;
-/// Exit code: a scenario was refused (bad file, or not runnable by this runner).
-pub const EXIT_BAD_SCENARIO: i32 = CONFIG_EXIT_CODE;
+/// How a batch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BatchOutcome {
+    /// Every assertion of every scenario passed, and every report was written.
+    Passed,
+    /// An assertion failed, or a report could not be written.
+    Failed,
+    /// A scenario was refused before anything ran (bad file, or not runnable by this runner),
+    /// or could not be run.
+    Refused,
+}
 
 /// The `hillsim test --offline` batch: [`run_batch`] with the offline runner.
 pub fn run_offline(
@@ -34,7 +39,7 @@ pub fn run_offline(
     junit: Option<&Path>,
     json: Option<&Path>,
     out_dir: Option<&Path>,
-) -> i32 {
+) -> BatchOutcome {
     run_batch(scenario_paths, &OfflineRunner, junit, json, out_dir)
 }
 
@@ -65,10 +70,10 @@ pub fn run_batch(
     junit: Option<&Path>,
     json: Option<&Path>,
     out_dir: Option<&Path>,
-) -> i32 {
+) -> BatchOutcome {
     if scenario_paths.is_empty() {
         eprintln!("error: no test scenario given");
-        return EXIT_BAD_SCENARIO;
+        return BatchOutcome::Refused;
     }
     let mut scenarios: Vec<Scenario> = Vec::new();
     let mut refused = false;
@@ -99,7 +104,7 @@ pub fn run_batch(
     }
     if refused {
         eprintln!("error: no scenario was run (a scenario was refused; see above)");
-        return EXIT_BAD_SCENARIO;
+        return BatchOutcome::Refused;
     }
     let mut results: Vec<ScenarioResult> = Vec::new();
     let mut write_failed = false;
@@ -113,7 +118,7 @@ pub fn run_batch(
             }
             Err(e) => {
                 eprintln!("error: {e}");
-                return EXIT_BAD_SCENARIO;
+                return BatchOutcome::Refused;
             }
         }
     }
@@ -133,9 +138,9 @@ pub fn run_batch(
         }
     }
     if write_failed || results.iter().any(|r| !r.passed) {
-        EXIT_FAIL
+        BatchOutcome::Failed
     } else {
-        EXIT_PASS
+        BatchOutcome::Passed
     }
 }
 
@@ -145,7 +150,7 @@ fn run_one(
     runner: &dyn TestRunner,
     s: &Scenario,
     dir: Option<&Path>,
-) -> Result<(ScenarioResult, bool), String> {
+) -> Result<(ScenarioResult, bool), RunError> {
     let mut ok = true;
     let mut rec = None;
     if let Some(d) = dir {

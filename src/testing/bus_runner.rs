@@ -7,6 +7,7 @@
 //! Owns the set-up and tear-down of such a run and the [`TestRecord`] it yields. It must not
 //! judge: `crate::testing::evaluate` does.
 
+use crate::testing::error::{vehicle_error, RunError};
 use std::process::{Child, Command, Stdio};
 
 use crate::time::MonoTime;
@@ -26,8 +27,11 @@ use crate::node::faults::FaultInjector;
 use crate::node::realtime::NodeConfig;
 use crate::node::session::{io_runtime, Session};
 
-fn open(iface: &str) -> Result<SocketCanBus, String> {
-    SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|e| format!("cannot open {iface}: {e}"))
+fn open(iface: &str) -> Result<SocketCanBus, RunError> {
+    SocketCanBus::open(SocketCanConfig::new(iface)).map_err(|source| RunError::Open {
+        iface: iface.to_string(),
+        source,
+    })
 }
 
 /// Stops a spawned ECU: SIGTERM, then SIGKILL after a second.
@@ -49,7 +53,7 @@ pub fn record_bus(
     ts: &Scenario,
     iface: &str,
     mut row: impl FnMut(&Sample),
-) -> Result<TestRecord, String> {
+) -> Result<TestRecord, RunError> {
     let where_ = ts.path.display().to_string();
     let bench = Bench::builtin(ts.vehicle.clone());
     let engine = engine_of(ts, &bench)?;
@@ -60,13 +64,17 @@ pub fn record_bus(
                 .args(&argv[1..])
                 .stdin(Stdio::null())
                 .spawn()
-                .map_err(|e| format!("{where_}: cannot start the ECU `{}`: {e}", argv.join(" ")))?;
+                .map_err(|source| RunError::EcuCommand {
+                    path: ts.path.clone(),
+                    command: argv.join(" "),
+                    source,
+                })?;
             Some(child)
         }
         _ => None,
     };
-    let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
-    let runtime = io_runtime()?;
+    let plant = Plant::new(ts.vehicle.clone()).map_err(|source| vehicle_error(ts, source))?;
+    let runtime = io_runtime().map_err(RunError::Runtime)?;
     let (snap_tx, snap_rx) = mpsc::channel::<OutputSnapshot>();
     let brake_id = bench
         .binding
@@ -103,7 +111,10 @@ pub fn record_bus(
         let mut monitor = open(iface)?;
         let start = MonoTime::now();
         let injector = FaultInjector::new(&bench.db, &ts.faults, ts.seed)
-            .map_err(|e| format!("{where_}: {e}"))?
+            .map_err(|source| RunError::Fault {
+                path: ts.path.clone(),
+                source,
+            })?
             .with_origin(start);
         let injector = Arc::new(Mutex::new(injector));
         let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
@@ -133,9 +144,11 @@ pub fn record_bus(
         let session = session.ecu(engine, engine_bus);
         let stop = tokio::time::sleep(Duration::from_secs_f64(ts.duration_s));
         let outcome = session.run(plant_bus, stop).await;
-        let arrivals = monitor_task.await.map_err(|e| e.to_string())?;
+        let arrivals = monitor_task
+            .await
+            .map_err(|e| RunError::Monitor(e.to_string()))?;
         let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
-        outcome.map(|o| (o, arrivals, firings))
+        Ok::<_, RunError>(outcome.map(|o| (o, arrivals, firings))?)
     });
     if let Some(c) = child {
         stop_child(c);

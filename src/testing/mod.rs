@@ -7,6 +7,7 @@
 //! and the batch of `hillsim test` `crate::report`'s. It must not write files or print.
 
 pub mod bus_runner;
+mod error;
 pub mod evaluate;
 pub mod offline;
 pub mod record;
@@ -14,6 +15,7 @@ pub mod record_of;
 pub mod runner;
 pub mod virtual_runner;
 
+pub use error::{OfflineError, RunError};
 pub use evaluate::{evaluate, judge, ScenarioResult, Verdict};
 pub use offline::{record_offline, OfflineRunner};
 pub use record::{MessageTiming, PeriodStats, TestRecord};

@@ -6,25 +6,12 @@
 //! that needs a bus (faults, an ECU on the bus or spawned, bus-timing assertions) rather than
 //! pretend to run it. It must not implement a brake law or the plant.
 
-use std::path::PathBuf;
-
 use super::record::TestRecord;
 use super::runner::TestRunner;
 use crate::config::Scenario;
-use crate::plant::{ParamError, Plant};
+use crate::plant::Plant;
 use crate::sim::{run_scenario, Sample, SimError};
-
-/// Why the offline path cannot run a scenario.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum OfflineError {
-    /// The scenario needs a bus runner.
-    #[error("{}: needs the bus runner: {}", path.display(), needs.join("; "))]
-    NeedsBus { path: PathBuf, needs: Vec<String> },
-    /// The vehicle was refused by the plant (cannot happen for a loaded scenario, which is
-    /// validated; kept so that a hand-built scenario gets an error, not a panic).
-    #[error("{}: {source}", path.display())]
-    Vehicle { path: PathBuf, source: ParamError },
-}
+use crate::testing::error::{OfflineError, RunError};
 
 /// `s` as the offline test runs it: every step recorded; refused when it needs a bus.
 pub fn offline_scenario(s: &Scenario) -> Result<Scenario, OfflineError> {
@@ -84,7 +71,7 @@ impl TestRunner for OfflineRunner {
         offline_scenario(s).err().map(|e| e.to_string())
     }
 
-    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
-        record_offline(s, row).map_err(|e| e.to_string())
+    fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, RunError> {
+        Ok(record_offline(s, row)?)
     }
 }

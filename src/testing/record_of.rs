@@ -5,6 +5,7 @@
 //! Owns those conversions, and the ECUs a test scenario's stimulus and built-in law become.
 //! It must not run anything.
 
+use crate::testing::error::RunError;
 use std::collections::BTreeMap;
 
 use crate::config::{DriveInput, EcuSpec, MessageDirection, Scenario};
@@ -59,27 +60,32 @@ pub fn message_timings(bench: &Bench, arrivals: &Arrivals) -> Vec<MessageTiming>
 }
 
 /// The scripted engine of `ts` (its torque table); a `[fuel]` stimulus has no CAN side.
-pub fn engine_of(ts: &Scenario, bench: &Bench) -> Result<EngineEcu, String> {
-    let place = ts.path.display();
+pub fn engine_of(ts: &Scenario, bench: &Bench) -> Result<EngineEcu, RunError> {
     match &ts.drive {
         DriveInput::Torque { kind, table } => {
-            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone())
-                .map_err(|e| format!("{place}: {e}"))
+            EngineEcu::new(&bench.db, table.clone(), *kind, ts.vehicle.clone()).map_err(|source| {
+                RunError::Ecu {
+                    path: ts.path.clone(),
+                    source,
+                }
+            })
         }
-        DriveInput::Fuel { .. } => Err(format!(
-            "{place}: [fuel] drives the plant's offline engine model, which has no CAN side; \
-             a bus run needs a [torque] table (the engine ECU sends it)"
-        )),
+        DriveInput::Fuel { .. } => Err(RunError::FuelOnBus {
+            path: ts.path.clone(),
+        }),
     }
 }
 
 /// The built-in brake ECU of `ts`, if its ECU under test is built in.
-pub fn builtin_brake_of(ts: &Scenario, bench: &Bench) -> Result<Option<BrakeEcu>, String> {
+pub fn builtin_brake_of(ts: &Scenario, bench: &Bench) -> Result<Option<BrakeEcu>, RunError> {
     match ts.ecu() {
         Some(EcuSpec::Builtin { law, hold_factor }) => {
             BrakeEcu::new(&bench.db, *law, ts.vehicle.clone(), *hold_factor)
                 .map(Some)
-                .map_err(|e| format!("{}: {e}", ts.path.display()))
+                .map_err(|source| RunError::Ecu {
+                    path: ts.path.clone(),
+                    source,
+                })
         }
         _ => Ok(None),
     }

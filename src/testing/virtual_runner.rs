@@ -11,6 +11,7 @@ use crate::config::Scenario;
 use crate::ecu::EcuNode;
 use crate::plant::Plant;
 use crate::sim::Sample;
+use crate::testing::error::{vehicle_error, RunError};
 use crate::testing::record::TestRecord;
 
 use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
@@ -19,19 +20,20 @@ use crate::node::faults::FaultInjector;
 use crate::node::lockstep::{run_lockstep, LockstepConfig};
 
 /// Runs `ts` in virtual time; every tick's sample also goes to `row` (for a trace file).
-pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<TestRecord, String> {
-    let where_ = ts.path.display();
+pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<TestRecord, RunError> {
     let bench = Bench::builtin(ts.vehicle.clone());
     let engine = engine_of(ts, &bench)?;
     let Some(brake) = builtin_brake_of(ts, &bench)? else {
-        return Err(format!(
-            "{where_}: in virtual time only built-in ECUs run ([ecu] kind = \"builtin\" or \
-             [brake] law)"
-        ));
+        return Err(RunError::NotBuiltin {
+            path: ts.path.clone(),
+        });
     };
     let mut injector =
-        FaultInjector::new(&bench.db, &ts.faults, ts.seed).map_err(|e| format!("{where_}: {e}"))?;
-    let plant = Plant::new(ts.vehicle.clone()).map_err(|e| format!("{where_}: {e}"))?;
+        FaultInjector::new(&bench.db, &ts.faults, ts.seed).map_err(|source| RunError::Fault {
+            path: ts.path.clone(),
+            source,
+        })?;
+    let plant = Plant::new(ts.vehicle.clone()).map_err(|source| vehicle_error(ts, source))?;
     let mut ecus: Vec<Box<dyn EcuNode>> = vec![Box::new(engine), Box::new(brake)];
     let cfg = LockstepConfig {
         dt_s: ts.dt_s,
@@ -50,7 +52,7 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
                 .push(f.t.as_nanos() as f64 * 1e-9);
         }
     })
-    .map_err(|e| format!("{where_}: {e}"))?;
+    .map_err(|source| vehicle_error(ts, source))?;
     let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: "virtual".to_string(),

@@ -132,7 +132,6 @@ fn a_rule_broken_by_an_unwritten_default_names_the_file_and_parameter() {
         err.message.contains("wheelbase") && err.message.contains("built-in default"),
         "{err}"
     );
-    assert_eq!(err.exit_code(), 2);
 }
 
 #[test]

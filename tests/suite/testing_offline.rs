@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use hillsim::config::{load_test_scenario, MessageDirection};
-use hillsim::report::batch::{folder_name, run_offline};
+use hillsim::report::batch::{folder_name, run_offline, BatchOutcome};
 use hillsim::sim::FaultFiring;
 use hillsim::testing::offline::record_offline;
 use hillsim::testing::MessageTiming;
@@ -45,7 +45,10 @@ fn a_failing_assertion_exits_1_and_the_junit_file_names_it() {
     );
     let junit = dir.path().join("j.xml");
     let json = dir.path().join("j.json");
-    assert_eq!(run_offline(&[p], Some(&junit), Some(&json), None), 1);
+    assert_eq!(
+        run_offline(&[p], Some(&junit), Some(&json), None),
+        BatchOutcome::Failed
+    );
     let xml = std::fs::read_to_string(&junit).unwrap();
     let doc = roxmltree::Document::parse(&xml).unwrap();
     let failures: Vec<_> = doc
@@ -78,7 +81,7 @@ fn a_bad_file_or_two_equal_names_exit_2_before_anything_runs() {
     let junit = dir.path().join("j.xml");
     assert_eq!(
         run_offline(&[good.clone(), bad], Some(&junit), None, None),
-        2
+        BatchOutcome::Refused
     );
     assert!(!junit.exists(), "nothing runs, nothing is reported");
     let twin = write(
@@ -86,11 +89,17 @@ fn a_bad_file_or_two_equal_names_exit_2_before_anything_runs() {
         "twin.toml",
         &format!("name = \"same\"\n{STEP}[[assert]]\nkind = \"min_rollback_m\"\nlimit = 0.1\n"),
     );
-    assert_eq!(run_offline(&[good.clone(), twin], None, None, None), 2);
+    assert_eq!(
+        run_offline(&[good.clone(), twin], None, None, None),
+        BatchOutcome::Refused
+    );
     let missing = dir.path().join("missing.toml");
-    assert_eq!(run_offline(&[good.clone(), missing], None, None, None), 2);
-    assert_eq!(run_offline(&[], None, None, None), 2);
-    assert_eq!(run_offline(&[good], None, None, None), 0);
+    assert_eq!(
+        run_offline(&[good.clone(), missing], None, None, None),
+        BatchOutcome::Refused
+    );
+    assert_eq!(run_offline(&[], None, None, None), BatchOutcome::Refused);
+    assert_eq!(run_offline(&[good], None, None, None), BatchOutcome::Passed);
 }
 
 #[test]

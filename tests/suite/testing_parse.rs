@@ -53,7 +53,6 @@ fn refused_after(text: &str, after: &str, at: &str, says: &str) -> ConfigError {
     );
     assert!(e.to_string().starts_with("scen.toml:"), "{e}");
     assert!(e.to_string().contains(says), "`{e}` should say `{says}`");
-    assert_eq!(e.exit_code(), 2);
     e
 }
 

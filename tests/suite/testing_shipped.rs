@@ -6,8 +6,9 @@
 use std::path::{Path, PathBuf};
 
 use hillsim::config::load_test_scenario;
-use hillsim::report::batch::run_offline;
-use hillsim::testing::offline::{offline_scenario, record_offline, OfflineError};
+use hillsim::report::batch::{run_offline, BatchOutcome};
+use hillsim::testing::offline::{offline_scenario, record_offline};
+use hillsim::testing::OfflineError;
 use hillsim::testing::{evaluate, ScenarioResult};
 
 fn scenario(name: &str) -> PathBuf {
@@ -108,7 +109,7 @@ fn run_offline_exit_codes_and_reports() {
     .map(|n| scenario(n))
     .collect();
     let code = run_offline(&builtin, Some(&junit), Some(&json), Some(dir.path()));
-    assert_eq!(code, 0);
+    assert_eq!(code, BatchOutcome::Passed);
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).expect("json written")).unwrap();
     assert_eq!(doc["passed"], true);
@@ -131,7 +132,10 @@ fn run_offline_exit_codes_and_reports() {
     let junit2 = dir.path().join("report2.xml");
     let mut mixed = builtin.clone();
     mixed.push(scenario("dead-brake-ecu.toml"));
-    assert_eq!(run_offline(&mixed, Some(&junit2), None, None), 2);
+    assert_eq!(
+        run_offline(&mixed, Some(&junit2), None, None),
+        BatchOutcome::Refused
+    );
     assert!(!junit2.exists());
 }
 

@@ -47,7 +47,6 @@ pub fn assert_refused_at(err: &ConfigError, path: &Path, text: &str, needle: &st
         err.to_string().starts_with(&prefix),
         "not path:line:col: message: {err}"
     );
-    assert_eq!(err.exit_code(), 2);
 }
 
 /// Asserts that `load` refuses a path that does not exist, naming it, without a location,
@@ -62,5 +61,4 @@ pub fn assert_missing_file_refused(load: impl Fn(&Path) -> Option<ConfigError>) 
             .starts_with(&format!("{}: cannot read", path.display())),
         "{err}"
     );
-    assert_eq!(err.exit_code(), 2);
 }
