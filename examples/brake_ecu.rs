@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use hillsim::bus::{CanRx, CanTx, SocketCanBus, SocketCanConfig, Transport};
 use hillsim::codec::builtin_database;
-use hillsim::ecu::signals::MessageIo;
+use hillsim::ecu::MessageIo;
 
 // The vehicle the law is tuned for (SPEC section 9).
 const MASS: f64 = 9500.0;

@@ -22,11 +22,11 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use hillsim::bus::{CanRx, CanTx, Transport, VirtualBus};
-use hillsim::ecu::signals::MessageIo;
-use hillsim::node::bench::Bench;
-use hillsim::node::realtime::NodeConfig;
-use hillsim::node::session::{io_runtime, Session};
-use hillsim::node::transmit::TransmitMode;
+use hillsim::ecu::MessageIo;
+use hillsim::node::Bench;
+use hillsim::node::NodeConfig;
+use hillsim::node::TransmitMode;
+use hillsim::node::{io_runtime, Session};
 use hillsim::plant::{Drive, Inputs, Plant, VehicleParams};
 use hillsim::rt::{LatencyHistogram, PreciseTimer};
 use hillsim::time::MonoTime;
@@ -152,10 +152,7 @@ fn physics(
                     let Drive::Wheel(m) = inputs.drive else {
                         unreachable!("scripted as wheel torque")
                     };
-                    let t_in = hillsim::plant::drivetrain::transmission_torque(
-                        &VehicleParams::default(),
-                        m,
-                    );
+                    let t_in = hillsim::plant::transmission_torque(&VehicleParams::default(), m);
                     torque.encode(&[t_in, counter])
                 } else {
                     brake.encode(&[inputs.brake_pressure_bar, counter])

@@ -26,6 +26,8 @@
 //! 13. `testing`: scenario runs judged: runners, records, measurements, verdicts.
 //! 14. `report`: what a run leaves behind: trace, summary, plot, test reports.
 
+#![warn(missing_docs)]
+
 pub mod bus;
 pub mod codec;
 pub mod config;

@@ -4,7 +4,7 @@
 
 #![no_main]
 
-use hillsim::codec::load::decode_text;
+use hillsim::codec::decode_text;
 use hillsim::codec::{load_str, EncodeMode};
 use libfuzzer_sys::fuzz_target;
 

@@ -26,6 +26,7 @@ const MAX_EXTENDED_ID: u32 = 0x1FFF_FFFF;
 
 /// Why a frame or identifier could not be built or parsed.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum FrameError {
     /// A standard identifier above 0x7FF or an extended one above 0x1FFFFFFF.
     #[error("CAN identifier 0x{id:X} out of range for a {} identifier (max 0x{max:X})",
@@ -67,6 +68,7 @@ pub const fn check_id(id: CanId) -> Result<CanId, FrameError> {
 
 /// What sort of frame this is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum FrameKind {
     /// Classic CAN data frame, 0..=8 bytes.
     Classic,

@@ -15,8 +15,8 @@ use clap::{Args, Subcommand};
 use serde_json::json;
 
 use super::exit::{refused, Outcome};
-use hillsim::codec::model::Multiplexing;
-use hillsim::codec::suggest::did_you_mean;
+use hillsim::codec::did_you_mean;
+use hillsim::codec::Multiplexing;
 use hillsim::codec::{load_file, CanId, Database, EncodeMode, Message};
 
 /// Arguments of `hillsim dbc`.

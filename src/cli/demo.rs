@@ -20,21 +20,21 @@ use clap::Args;
 
 use hillsim::bus::VirtualBus;
 use hillsim::config::{Table, TorqueKind};
-use hillsim::control::brake_law::LawKind;
+use hillsim::control::LawKind;
 use hillsim::ecu::{BrakeEcu, EcuNode, EngineEcu};
-use hillsim::node::bench::Bench;
-use hillsim::node::candump::{CandumpLog, LogHandle, WallClock};
-use hillsim::node::core::OutputSnapshot;
-use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
-use hillsim::node::realtime::NodeConfig;
-use hillsim::node::session::{io_runtime, Session};
-use hillsim::node::telemetry::telemetry_text;
+use hillsim::node::telemetry_text;
+use hillsim::node::Bench;
+use hillsim::node::NodeConfig;
+use hillsim::node::OutputSnapshot;
+use hillsim::node::{io_runtime, Session};
+use hillsim::node::{run_lockstep, LockstepConfig, NoFaults};
+use hillsim::node::{CandumpLog, LogHandle, WallClock};
 use hillsim::plant::{EnergyLedger, Event, Phase, Plant, VehicleParams};
 use hillsim::report::plot::PlotMarks;
-use hillsim::report::recorder::Recorder;
-use hillsim::report::summary::{digest, SummaryDoc};
+use hillsim::report::Recorder;
+use hillsim::report::{digest, SummaryDoc};
 use hillsim::sim::{Analysis, RunResult, Sample};
-use hillsim::testing::record_of::snapshot_sample;
+use hillsim::testing::snapshot_sample;
 
 /// Arguments of `hillsim demo`.
 #[derive(Debug, Args)]

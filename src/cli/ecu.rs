@@ -15,8 +15,8 @@ use super::exit::{refused, Outcome};
 use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
 use hillsim::codec::builtin_database;
 use hillsim::config::load_vehicle;
-use hillsim::control::brake_law::LawKind;
-use hillsim::ecu::task::run_ecu;
+use hillsim::control::LawKind;
+use hillsim::ecu::run_ecu;
 use hillsim::ecu::BrakeEcu;
 use hillsim::plant::VehicleParams;
 

@@ -3,11 +3,11 @@
 //! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
 //! logic.
 
-pub mod dbc;
-pub mod demo;
-pub mod ecu;
-pub mod exit;
-pub mod run;
-pub mod sim;
-pub mod stop;
-pub mod test;
+pub(crate) mod dbc;
+pub(crate) mod demo;
+pub(crate) mod ecu;
+pub(crate) mod exit;
+pub(crate) mod run;
+pub(crate) mod sim;
+pub(crate) mod stop;
+pub(crate) mod test;

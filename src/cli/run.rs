@@ -18,17 +18,17 @@ use clap::Args;
 
 use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
 use hillsim::config::load_vehicle;
-use hillsim::node::bench::Bench;
-use hillsim::node::candump::{CandumpLog, WallClock};
-use hillsim::node::core::OutputSnapshot;
-use hillsim::node::realtime::NodeConfig;
-use hillsim::node::session::{io_runtime, Session};
-use hillsim::node::telemetry::{telemetry_json, telemetry_text};
-use hillsim::node::timeouts::TimeoutPolicy;
-use hillsim::node::transmit::TransmitMode;
+use hillsim::node::Bench;
+use hillsim::node::NodeConfig;
+use hillsim::node::OutputSnapshot;
+use hillsim::node::TimeoutPolicy;
+use hillsim::node::TransmitMode;
+use hillsim::node::{io_runtime, Session};
+use hillsim::node::{telemetry_json, telemetry_text};
+use hillsim::node::{CandumpLog, WallClock};
 use hillsim::plant::VehicleParams;
-use hillsim::report::trace::TraceWriter;
-use hillsim::testing::record_of::snapshot_sample;
+use hillsim::report::TraceWriter;
+use hillsim::testing::snapshot_sample;
 
 /// Arguments of `hillsim run`.
 #[derive(Debug, Args)]
@@ -62,7 +62,7 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value_t = TimeoutPolicy::HoldLast)]
     pub timeout_policy: TimeoutPolicy,
     /// Input timeout, in cycle times of the input's message.
-    #[arg(long, default_value_t = hillsim::node::timeouts::DEFAULT_TIMEOUT_CYCLES)]
+    #[arg(long, default_value_t = hillsim::node::DEFAULT_TIMEOUT_CYCLES)]
     pub timeout_cycles: f64,
     /// Stop after this many seconds (default: run until Ctrl-C or SIGTERM).
     #[arg(long)]

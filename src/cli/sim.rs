@@ -13,8 +13,8 @@ use clap::Args;
 use super::exit::{refused, Outcome};
 use hillsim::config::load_scenario;
 use hillsim::report::plot::PlotMarks;
-use hillsim::report::recorder::{plot_title, Recorder};
-use hillsim::report::summary::{digest, SummaryDoc};
+use hillsim::report::{digest, SummaryDoc};
+use hillsim::report::{plot_title, Recorder};
 use hillsim::sim::run_scenario;
 
 /// Arguments of `hillsim sim`.

@@ -12,10 +12,10 @@ use clap::Args;
 
 use super::exit::{refused, Outcome};
 use hillsim::config::{DriveInput, EcuSpec, Scenario};
-use hillsim::report::batch::{run_batch, BatchOutcome};
+use hillsim::report::{run_batch, BatchOutcome};
 use hillsim::sim::Sample;
-use hillsim::testing::bus_runner::record_bus;
-use hillsim::testing::virtual_runner::record_virtual;
+use hillsim::testing::record_bus;
+use hillsim::testing::record_virtual;
 use hillsim::testing::{OfflineRunner, RunError, TestRecord, TestRunner};
 
 /// Arguments of `hillsim test`.

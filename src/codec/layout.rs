@@ -115,8 +115,9 @@ impl Layout {
     }
 
     /// The bits of the signal from the first 8 bytes, read once as `le` (little-endian) and
-    /// `be` (big-endian) words. Only for `in_first_word()` layouts.
-    #[inline]
+    /// `be` (big-endian) words. Only for `in_first_word()` layouts. The runtime reads through
+    /// `plan`'s compiled steps; this is the reference its tests compare them with.
+    #[cfg(test)]
     pub fn extract_word(&self, le: u64, be: u64) -> u64 {
         let w = match self.order {
             ByteOrder::LittleEndian => le,

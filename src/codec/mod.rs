@@ -33,16 +33,16 @@
 //! * A multiplexer's value is its raw value (cantools uses the scaled value, which is the same
 //!   for every multiplexer of the corpus: factor 1, offset 0).
 
-pub mod binding;
-pub mod frame;
-pub mod layout;
-pub mod load;
-pub mod model;
+pub(crate) mod binding;
+pub(crate) mod frame;
+pub(crate) mod layout;
+pub(crate) mod load;
+pub(crate) mod model;
 mod plan;
-pub mod signal;
-pub mod suggest;
-pub mod units;
-pub mod warnings;
+pub(crate) mod signal;
+pub(crate) mod suggest;
+pub(crate) mod units;
+pub(crate) mod warnings;
 
 pub use binding::{BindError, Binding, BindingSpec, ResolvedBinding};
 pub use frame::{DecodeError, EncodeError, EncodeMode};
@@ -57,3 +57,6 @@ pub const BUILTIN_DBC: &str = include_str!("../../dbc/hillsim.dbc");
 pub fn builtin_database() -> Database {
     load_str(BUILTIN_DBC, "dbc/hillsim.dbc").expect("dbc/hillsim.dbc loads (checked by a test)")
 }
+pub use load::decode_text;
+pub use model::{Multiplexing, WarningKind};
+pub use suggest::did_you_mean;

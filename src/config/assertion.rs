@@ -56,6 +56,7 @@ impl InputSel {
 /// What an assertion checks.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum Check {
     /// The largest distance behind the braked rest position, `max(0, -min x)` (as
     /// `crate::sim::figures`), must not exceed `limit_m`.

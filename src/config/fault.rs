@@ -92,6 +92,7 @@ impl Window {
 /// What a fault does.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum FaultKind {
     /// Frames of `message` are discarded.
     Drop { message: String, rate: Rate },

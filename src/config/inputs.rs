@@ -22,6 +22,7 @@ pub const DEFAULT_STARTUP_S: f64 = 0.5;
 
 /// What drives the front axle.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum DriveInput {
     /// A torque table [N m] over time [s] (SPEC section 3).
     Torque { kind: TorqueKind, table: Table },

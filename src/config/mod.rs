@@ -31,9 +31,9 @@
 //! * `[[fault]]` entries (see [`fault`]) and `[[assert]]` entries (see [`assertion`]); a test
 //!   needs at least one assertion ([`load_test_scenario`]).
 
-pub mod assertion;
+pub(crate) mod assertion;
 mod error;
-pub mod fault;
+pub(crate) mod fault;
 mod inputs;
 mod scenario;
 mod table;

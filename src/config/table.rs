@@ -9,6 +9,7 @@ use std::fmt;
 
 /// Why a list of points does not make a table; `index` counts points from 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum TableError {
     /// No points at all.
     Empty,

@@ -4,4 +4,5 @@
 //! (body displacement, wheel torque) and its own latched state. It must not touch the plant:
 //! the offline runner, the built-in ECUs and the examples call it and send what it returns.
 
-pub mod brake_law;
+pub(crate) mod brake_law;
+pub use brake_law::{BrakeLaw, LawKind};

@@ -6,10 +6,10 @@
 //! decoded from a frame, and everything it does is a frame it sends. Used by `hillsim demo`,
 //! by virtual-time runs and by `hillsim ecu`.
 
-pub mod brake;
-pub mod engine;
-pub mod signals;
-pub mod task;
+pub(crate) mod brake;
+pub(crate) mod engine;
+pub(crate) mod signals;
+pub(crate) mod task;
 
 pub use brake::BrakeEcu;
 pub use engine::EngineEcu;
@@ -28,3 +28,5 @@ pub trait EcuNode {
     /// Called often (every plant tick in virtual time); sends what is due at `now`.
     fn poll(&mut self, now: MonoTime, send: &mut dyn FnMut(Frame));
 }
+pub use signals::MessageIo;
+pub use task::run_ecu;

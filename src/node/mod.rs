@@ -7,18 +7,28 @@
 //! transports (`crate::bus`). It must not hold physics, bit-level codec logic or socket code:
 //! each of those stays in its own module, and this one only wires them together.
 
-pub mod bench;
-pub mod candump;
-pub mod core;
+pub(crate) mod bench;
+pub(crate) mod candump;
+pub(crate) mod core;
 mod error;
-pub mod faults;
-pub mod inputs;
-pub mod lockstep;
-pub mod outputs;
-pub mod realtime;
-pub mod session;
-pub mod telemetry;
-pub mod timeouts;
-pub mod transmit;
+pub(crate) mod faults;
+pub(crate) mod inputs;
+pub(crate) mod lockstep;
+pub(crate) mod outputs;
+pub(crate) mod realtime;
+pub(crate) mod session;
+pub(crate) mod telemetry;
+pub(crate) mod timeouts;
+pub(crate) mod transmit;
 
+pub use bench::Bench;
+pub use candump::{CandumpLog, LogHandle, WallClock};
+pub use core::{OutputSnapshot, PlantCore};
 pub use error::{BenchError, NodeError};
+pub use inputs::{BenchCommand, LatestInputs, RxOutcome, RxSupervisor};
+pub use lockstep::{run_lockstep, LockstepConfig, LockstepReport, NoFaults};
+pub use realtime::NodeConfig;
+pub use session::{io_runtime, Session};
+pub use telemetry::{telemetry_json, telemetry_text};
+pub use timeouts::{InputTimeouts, TimeoutPolicy, DEFAULT_TIMEOUT_CYCLES};
+pub use transmit::TransmitMode;

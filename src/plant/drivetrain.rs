@@ -63,12 +63,8 @@ pub fn rear_delta(p: &VehicleParams, c_r: f64) -> f64 {
 }
 
 /// Kinetic energy of body and rotating parts at speed `v` [J] (SPEC section 8): the body,
-/// the drive line turning at `v / r_kw`, and the rear axle when it rolls (`c_r` = 1).
-pub fn kinetic_energy(p: &VehicleParams, v: f64, r_kw: f64, c_l: f64, c_r: f64) -> f64 {
-    kinetic_energy_with(p, v, r_kw, drive_inertia(p, c_l), c_r)
-}
-
-/// [`kinetic_energy`] with the drive-wheel inertia `j_w` given (the same numbers).
+/// the drive line of inertia `j_w` (at the drive wheels) turning at `v / r_kw`, and the rear
+/// axle when it rolls (`c_r` = 1).
 pub fn kinetic_energy_with(p: &VehicleParams, v: f64, r_kw: f64, j_w: f64, c_r: f64) -> f64 {
     let w_front = v / r_kw;
     let body_and_front = 0.5 * p.m_a * v * v + 0.5 * j_w * w_front * w_front;

@@ -8,21 +8,25 @@
 //!
 #![doc = include_str!("MODEL.md")]
 
-pub mod brake;
-pub mod coefficients;
-pub mod drivetrain;
-pub mod dynamics;
-pub mod energy;
-pub mod engine;
-pub mod loads;
-pub mod locked_clutch;
-pub mod model;
-pub mod modes;
-pub mod outputs;
-pub mod params;
-pub mod quiet;
+pub(crate) mod brake;
+pub(crate) mod coefficients;
+pub(crate) mod drivetrain;
+pub(crate) mod dynamics;
+pub(crate) mod energy;
+pub(crate) mod engine;
+pub(crate) mod loads;
+pub(crate) mod locked_clutch;
+pub(crate) mod model;
+pub(crate) mod modes;
+pub(crate) mod outputs;
+pub(crate) mod params;
+pub(crate) mod quiet;
 
+pub use brake::pressure_for_torque;
+pub use drivetrain::{delta, rolling_radius, transmission_torque};
 pub use energy::EnergyLedger;
+pub use engine::{engine_torque, omega_from_rpm, set_speed, STALL_RPM};
+pub use loads::axle_loads;
 pub use model::Plant;
 pub use modes::{Phase, RearMode};
 pub use outputs::{Drive, Event, EventKind, Flags, Inputs, Outputs, StepEvents};

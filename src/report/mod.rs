@@ -6,12 +6,20 @@
 //! `crate::sim` (offline) and the node (in real or virtual time), records and verdicts by
 //! `crate::testing`.
 
-pub mod batch;
-pub mod console;
-pub mod json;
-pub mod junit;
-pub mod limits;
+pub(crate) mod batch;
+pub(crate) mod console;
+pub(crate) mod json;
+pub(crate) mod junit;
+pub(crate) mod limits;
 pub mod plot;
-pub mod recorder;
-pub mod summary;
-pub mod trace;
+pub(crate) mod recorder;
+pub(crate) mod summary;
+pub(crate) mod trace;
+pub use batch::{folder_name, run_batch, run_offline, BatchOutcome};
+pub use console::{scenario_text, tally};
+pub use json::to_json;
+pub use junit::{escape, to_junit};
+pub use limits::limit_marks;
+pub use recorder::{plot_title, Recorder};
+pub use summary::{digest, SummaryDoc};
+pub use trace::TraceWriter;

@@ -141,6 +141,7 @@ pub struct PlotMarks {
 
 /// Why a plot could not be written.
 #[derive(Debug, thiserror::Error)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum PlotError {
     /// No sample at all.
     #[error("cannot plot {path}: the series has no sample")]

@@ -77,16 +77,16 @@
 //! # let _ = latest;
 //! ```
 
-pub mod histogram;
-pub mod mailbox;
-pub mod periodic;
-pub mod physics;
-pub mod priority;
-pub mod realtime;
-pub mod schedule;
-pub mod shutdown;
-pub mod transmit;
-pub mod virtual_time;
+pub(crate) mod histogram;
+pub(crate) mod mailbox;
+pub(crate) mod periodic;
+pub(crate) mod physics;
+pub(crate) mod priority;
+pub(crate) mod realtime;
+pub(crate) mod schedule;
+pub(crate) mod shutdown;
+pub(crate) mod transmit;
+pub(crate) mod virtual_time;
 
 pub use histogram::{LatencyHistogram, Percentiles};
 pub use mailbox::{mailbox, MailboxReader, MailboxWriter, Polled, Stamped};

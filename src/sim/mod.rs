@@ -6,12 +6,13 @@
 //! verdicts. It must not write files or print: the report layer turns its results into
 //! trace, summary and plot.
 
-pub mod analysis;
-pub mod figures;
-pub mod runner;
-pub mod sample;
+pub(crate) mod analysis;
+pub(crate) mod figures;
+pub(crate) mod runner;
+pub(crate) mod sample;
 
 pub use analysis::{Analysis, Summary};
+pub use figures::{largest_rollback, peak_jerk, time_to_move_off};
 pub use figures::{FaultFiring, MOVE_OFF_DISTANCE};
 pub use runner::{run_scenario, RunResult, SimError};
 pub use sample::Sample;

@@ -14,6 +14,7 @@ use crate::plant::ParamError;
 
 /// Why the offline path cannot run a scenario.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[allow(missing_docs)] // each variant's doc names and explains its fields
 pub enum OfflineError {
     /// The scenario needs a bus runner.
     #[error("{}: needs the bus runner: {}", path.display(), needs.join("; "))]

@@ -6,17 +6,21 @@
 //! scenario format is `crate::config`'s, the figures `crate::sim::figures`, and the reports
 //! and the batch of `hillsim test` `crate::report`'s. It must not write files or print.
 
-pub mod bus_runner;
+pub(crate) mod bus_runner;
 mod error;
-pub mod evaluate;
-pub mod offline;
-pub mod record;
-pub mod record_of;
-pub mod runner;
-pub mod virtual_runner;
+pub(crate) mod evaluate;
+pub(crate) mod offline;
+pub(crate) mod record;
+pub(crate) mod record_of;
+pub(crate) mod runner;
+pub(crate) mod virtual_runner;
 
+pub use bus_runner::record_bus;
 pub use error::{OfflineError, RunError};
 pub use evaluate::{evaluate, judge, ScenarioResult, Verdict};
+pub use offline::offline_scenario;
 pub use offline::{record_offline, OfflineRunner};
 pub use record::{MessageTiming, PeriodStats, TestRecord};
+pub use record_of::snapshot_sample;
 pub use runner::TestRunner;
+pub use virtual_runner::record_virtual;

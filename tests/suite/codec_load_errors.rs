@@ -1,7 +1,7 @@
 //! Load errors carry file, line and column and say what was expected; dubious content loads
 //! with warnings; Windows-1252 text is read.
 
-use hillsim::codec::model::WarningKind;
+use hillsim::codec::WarningKind;
 use hillsim::codec::{load_file, load_str};
 
 const GOOD_HEAD: &str = "VERSION \"\"\n\nBU_: A B\n\n";

@@ -19,7 +19,7 @@ fn src() -> PathBuf {
 fn layers(lib_rs: &str) -> Vec<String> {
     let mut in_section = false;
     let mut names = Vec::new();
-    for line in lib_rs.lines() {
+    for line in lib_rs.lines().skip_while(|l| l.starts_with("#![")) {
         let Some(doc) = line.strip_prefix("//!") else {
             break;
         };

@@ -12,10 +12,10 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use hillsim::plant::brake::pressure_for_torque;
-use hillsim::plant::drivetrain::{delta, rolling_radius};
-use hillsim::plant::engine::{engine_torque, omega_from_rpm, set_speed, STALL_RPM};
-use hillsim::plant::loads::axle_loads;
+use hillsim::plant::axle_loads;
+use hillsim::plant::pressure_for_torque;
+use hillsim::plant::{delta, rolling_radius};
+use hillsim::plant::{engine_torque, omega_from_rpm, set_speed, STALL_RPM};
 use hillsim::plant::{Plant, VehicleParams};
 
 /// The tolerance of the acceptance figures (MODEL.md section 10).

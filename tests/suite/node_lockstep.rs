@@ -9,11 +9,11 @@ use hillsim::time::MonoTime;
 use hillsim::bus::{Frame, TimestampedFrame};
 use hillsim::codec::CanId;
 use hillsim::config::{load_scenario, Table, TorqueKind};
-use hillsim::control::brake_law::LawKind;
+use hillsim::control::LawKind;
 use hillsim::ecu::{BrakeEcu, EcuNode, EngineEcu};
-use hillsim::node::bench::Bench;
-use hillsim::node::inputs::{RxOutcome, RxSupervisor};
-use hillsim::node::lockstep::{run_lockstep, LockstepConfig, NoFaults};
+use hillsim::node::Bench;
+use hillsim::node::{run_lockstep, LockstepConfig, NoFaults};
+use hillsim::node::{RxOutcome, RxSupervisor};
 use hillsim::plant::{Phase, VehicleParams};
 use hillsim::sim::run_scenario;
 
@@ -27,10 +27,7 @@ fn ecus(bench: &Bench) -> Vec<Box<dyn EcuNode>> {
     ]
 }
 
-fn closed_loop() -> (
-    Vec<(f64, f64, Phase)>,
-    hillsim::node::lockstep::LockstepReport,
-) {
+fn closed_loop() -> (Vec<(f64, f64, Phase)>, hillsim::node::LockstepReport) {
     let bench = Bench::builtin(VehicleParams::default());
     let mut ecus = ecus(&bench);
     let mut trace = Vec::new();

@@ -8,11 +8,11 @@ use std::time::Duration;
 
 use hillsim::bus::{CanRx, CanTx, Frame, VirtualBus};
 use hillsim::codec::CanId;
-use hillsim::node::bench::Bench;
-use hillsim::node::realtime::NodeConfig;
-use hillsim::node::session::Session;
-use hillsim::node::telemetry::telemetry_json;
-use hillsim::node::transmit::TransmitMode;
+use hillsim::node::telemetry_json;
+use hillsim::node::Bench;
+use hillsim::node::NodeConfig;
+use hillsim::node::Session;
+use hillsim::node::TransmitMode;
 use hillsim::plant::VehicleParams;
 
 fn brake_frame(bar: f64, counter: u8) -> Frame {

@@ -269,7 +269,7 @@ fn fuel_figures_end_at_the_locked_steady_states_of_d11() {
 /// its capacity (`M_e - J_e u_tr dv/dt / r_kw > T_c,max`), so it unlocks, and locks again once
 /// the brake is off.
 fn lock_unlock_run() -> (Run, f64) {
-    use hillsim::control::brake_law::{BrakeLaw, LawKind};
+    use hillsim::control::{BrakeLaw, LawKind};
     use hillsim::plant::{Drive, Inputs};
     let p = truck();
     let mut plant = Plant::new(p.clone()).unwrap();

@@ -5,7 +5,7 @@
 use crate::common;
 
 use common::{assert_energy, run, Brake, Run};
-use hillsim::control::brake_law::LawKind;
+use hillsim::control::LawKind;
 use hillsim::plant::{Drive, EventKind, Inputs, Phase, Plant, RearMode, VehicleParams};
 
 fn truck() -> VehicleParams {

@@ -23,7 +23,7 @@ use hillsim::config::{
 };
 use hillsim::plant::{Outputs, RearMode, VehicleParams};
 use hillsim::sim::run_scenario;
-use hillsim::testing::offline::offline_scenario;
+use hillsim::testing::offline_scenario;
 use proptest::prelude::*;
 
 /// Round-off: relative to the larger magnitude of the two, or of `scale`.

@@ -6,11 +6,11 @@
 use hillsim::time::{MonoTime, MonotonicClock};
 use std::time::Duration;
 
-use hillsim::node::bench::Bench;
-use hillsim::node::core::PlantCore;
-use hillsim::node::inputs::LatestInputs;
-use hillsim::node::timeouts::{InputTimeouts, TimeoutPolicy};
-use hillsim::plant::drivetrain::transmission_torque;
+use hillsim::node::Bench;
+use hillsim::node::LatestInputs;
+use hillsim::node::PlantCore;
+use hillsim::node::{InputTimeouts, TimeoutPolicy};
+use hillsim::plant::transmission_torque;
 use hillsim::plant::VehicleParams;
 use hillsim::rt::{mailbox, LoopConfig, Physics, RealTimeLoop, Shutdown, Snapshot, TickLoop};
 

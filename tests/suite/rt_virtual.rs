@@ -5,11 +5,11 @@ use std::time::Duration;
 
 use hillsim::time::{MonoTime, VirtualClock};
 
-use hillsim::node::bench::Bench;
-use hillsim::node::core::PlantCore;
-use hillsim::node::inputs::{BenchCommand, LatestInputs};
-use hillsim::node::timeouts::{InputTimeouts, TimeoutPolicy};
-use hillsim::plant::drivetrain::transmission_torque;
+use hillsim::node::Bench;
+use hillsim::node::PlantCore;
+use hillsim::node::{BenchCommand, LatestInputs};
+use hillsim::node::{InputTimeouts, TimeoutPolicy};
+use hillsim::plant::transmission_torque;
 use hillsim::plant::VehicleParams;
 use hillsim::rt::{mailbox, LoopConfig, Physics, Snapshot, VirtualLoop};
 

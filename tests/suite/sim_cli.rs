@@ -170,11 +170,11 @@ fn summary_and_verdicts_measure_rollback_and_move_off_alike() {
     };
     let mut samples = Vec::new();
     let r = run_scenario(&every_step, |x| samples.push(*x)).unwrap();
-    let (rollback, at) = hillsim::sim::figures::largest_rollback(&samples);
+    let (rollback, at) = hillsim::sim::largest_rollback(&samples);
     assert!(rollback > 1.0 && at.is_some(), "{rollback}");
     assert_eq!(r.summary.largest_rollback_m, rollback);
     assert_eq!(
         r.summary.time_to_move_off_s,
-        hillsim::sim::figures::time_to_move_off(&samples)
+        hillsim::sim::time_to_move_off(&samples)
     );
 }

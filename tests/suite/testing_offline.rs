@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 
 use hillsim::config::{load_test_scenario, MessageDirection};
-use hillsim::report::batch::{folder_name, run_offline, BatchOutcome};
+use hillsim::report::{folder_name, run_offline, BatchOutcome};
 use hillsim::sim::FaultFiring;
-use hillsim::testing::offline::record_offline;
+use hillsim::testing::record_offline;
 use hillsim::testing::MessageTiming;
 
 const STEP: &str = r#"duration_s = 3.0

@@ -8,12 +8,12 @@ use std::path::Path;
 use std::process::Command;
 
 use hillsim::config::{parse_test_scenario, MessageDirection};
-use hillsim::report::console::{scenario_text, tally};
-use hillsim::report::json::to_json;
-use hillsim::report::junit::{escape, to_junit};
-use hillsim::report::limits::limit_marks;
+use hillsim::report::limit_marks;
 use hillsim::report::plot::Axis;
-use hillsim::report::recorder::Recorder;
+use hillsim::report::to_json;
+use hillsim::report::Recorder;
+use hillsim::report::{escape, to_junit};
+use hillsim::report::{scenario_text, tally};
 use hillsim::sim::FaultFiring;
 use hillsim::testing::{MessageTiming, PeriodStats, ScenarioResult, Verdict};
 use testing_support::record_every;

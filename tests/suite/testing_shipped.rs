@@ -6,10 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use hillsim::config::load_test_scenario;
-use hillsim::report::batch::{run_offline, BatchOutcome};
-use hillsim::testing::offline::{offline_scenario, record_offline};
+use hillsim::report::{run_offline, BatchOutcome};
 use hillsim::testing::OfflineError;
 use hillsim::testing::{evaluate, ScenarioResult};
+use hillsim::testing::{offline_scenario, record_offline};
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -141,10 +141,9 @@ fn run_offline_exit_codes_and_reports() {
 
 fn run_virtual(name: &str) -> ScenarioResult {
     let s = load_test_scenario(&scenario(name)).expect("shipped scenario loads");
-    let record = hillsim::testing::virtual_runner::record_virtual(&s, |_| {})
-        .unwrap_or_else(|e| panic!("{e}"));
+    let record = hillsim::testing::record_virtual(&s, |_| {}).unwrap_or_else(|e| panic!("{e}"));
     let r = evaluate(&s, &record, 0.0);
-    eprint!("{}", hillsim::report::console::scenario_text(&r));
+    eprint!("{}", hillsim::report::scenario_text(&r));
     r
 }
 

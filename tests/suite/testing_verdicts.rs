@@ -7,7 +7,7 @@ use std::path::Path;
 
 use hillsim::config::{parse_test_scenario, MessageDirection, Scenario};
 use hillsim::plant::{Phase, RearMode};
-use hillsim::sim::figures::peak_jerk;
+use hillsim::sim::peak_jerk;
 use hillsim::testing::{evaluate, MessageTiming, PeriodStats, TestRecord, Verdict};
 use testing_support::{record, M_K_ROLL, P0};
 

@@ -2,7 +2,7 @@
 
 #![allow(dead_code)]
 
-use hillsim::control::brake_law::{BrakeLaw, LawKind};
+use hillsim::control::{BrakeLaw, LawKind};
 use hillsim::plant::{Drive, EventKind, Inputs, Outputs, Phase, Plant, RearMode, VehicleParams};
 
 /// One recorded run.
