@@ -1,4 +1,4 @@
-//! Fault injection in the plant's bus layer (issue: scripted HIL scenarios, item 4): the
+//! Fault injection in the plant's bus layer: the
 //! `[[fault]]` entries of a test scenario applied to the frames the plant receives and sends,
 //! reproducibly from the scenario's seed.
 //!

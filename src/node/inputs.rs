@@ -1,4 +1,5 @@
-//! Supervision of the plant's received frames (issue: real-time plant, item 3).
+//! Supervision of the plant's received frames: what the README's "On a CAN bus" section
+//! promises of a received frame.
 //!
 //! Owns what happens to every frame the plant receives: an unknown identifier is ignored and
 //! counted; a wrong length is counted, dropped and warned about (rate-limited); rolling

@@ -1,5 +1,5 @@
-//! Input timeouts and what the plant is fed when an input falls silent (issue: real-time
-//! plant, item 3).
+//! Input timeouts and what the plant is fed when an input falls silent (`--timeout-cycles`,
+//! `--timeout-policy`).
 //!
 //! Owns the timeout of each input (by default three cycle times of the message that carries
 //! it) and the policy applied on timeout: `hold-last` keeps the last value (the default);

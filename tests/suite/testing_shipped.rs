@@ -45,7 +45,7 @@ fn every_shipped_scenario_parses() {
             n += 1;
         }
     }
-    assert_eq!(n, 6, "the six scenarios of issue 5");
+    assert_eq!(n, 6, "the six shipped scenarios of scenarios/hsa/");
 }
 
 #[test]
