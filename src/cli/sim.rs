@@ -12,6 +12,7 @@ use clap::Args;
 
 use super::exit::{refused, Outcome};
 use hillsim::config::load_scenario;
+use hillsim::report::folder_name;
 use hillsim::report::plot::PlotMarks;
 use hillsim::report::{digest, SummaryDoc};
 use hillsim::report::{plot_title, Recorder};
@@ -43,7 +44,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Outcome> {
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(&scenario.name));
+        .unwrap_or_else(|| Path::new("out").join(folder_name(&scenario.name)));
     let mut rec = Recorder::create(&out)?;
     let result = run_scenario(&scenario, |s| rec.row(s))
         .map_err(|e| refused(format!("{}: {e}", args.scenario.display())))?;

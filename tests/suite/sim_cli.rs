@@ -178,3 +178,65 @@ fn summary_and_verdicts_measure_rollback_and_move_off_alike() {
         hillsim::sim::time_to_move_off(&samples)
     );
 }
+
+#[test]
+fn a_scenario_name_never_leads_outside_the_default_output_folder() {
+    let work = tempfile::tempdir().unwrap();
+    let inside = work.path().join("inside");
+    std::fs::create_dir(&inside).unwrap();
+    let text = std::fs::read_to_string(scenario("wheel-torque-ramp.toml")).unwrap();
+    let vehicle = scenario("truck-9500.toml");
+    for (i, name) in ["../../escaped", "/tmp/hillsim-absolute-escape", ".."]
+        .iter()
+        .enumerate()
+    {
+        let body: String = text
+            .lines()
+            .filter(|l| !l.starts_with("name") && !l.starts_with("vehicle ="))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let file = inside.join(format!("s{i}.toml"));
+        std::fs::write(
+            &file,
+            format!(
+                "name = {name:?}\nvehicle = {:?}\n{body}\n",
+                vehicle.to_str().unwrap()
+            ),
+        )
+        .unwrap();
+        let out = hillsim()
+            .arg("sim")
+            .arg(&file)
+            .current_dir(&inside)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let written: Vec<_> = std::fs::read_dir(inside.join("out"))
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+            .collect();
+        assert!(
+            written
+                .iter()
+                .any(|d| inside.join("out").join(d).join("trace.csv").exists()),
+            "{name}: nothing under out/: {written:?}"
+        );
+    }
+    // Nothing outside `inside/out`: not beside it, not two levels up, not at the absolute path.
+    let beside: Vec<_> = std::fs::read_dir(work.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(beside, ["inside"], "written beside the working folder");
+    let here: Vec<_> = std::fs::read_dir(&inside)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| !n.ends_with(".toml"))
+        .collect();
+    assert_eq!(here, ["out"]);
+    assert!(!Path::new("/tmp/hillsim-absolute-escape").exists());
+}
