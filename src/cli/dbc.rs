@@ -83,7 +83,7 @@ pub fn run(args: DbcArgs) -> anyhow::Result<Outcome> {
             ..
         } => {
             let line = encode(&db, &message, &assignments).map_err(refused)?;
-            println!("{line}");
+            outln!("{line}");
             Outcome::Success
         }
     })
@@ -193,12 +193,12 @@ fn check_binding(db: &Database, path: &std::path::Path) -> Outcome {
     };
     match spec.and_then(|s| Binding::resolve(db, &s)) {
         Ok(r) => {
-            println!("binding {}: ok", path.display());
+            outln!("binding {}: ok", path.display());
             for p in hillsim::ports::Port::ALL {
                 match r.handle(p) {
                     Some(h) => {
                         let m = &db.messages[h.message];
-                        println!(
+                        outln!(
                             "    {:<24} {:?}  {}.{}{}",
                             p.name(),
                             p.direction(),
@@ -211,7 +211,7 @@ fn check_binding(db: &Database, path: &std::path::Path) -> Outcome {
                             }
                         );
                     }
-                    None => println!("    {:<24} {:?}  (not bound)", p.name(), p.direction()),
+                    None => outln!("    {:<24} {:?}  (not bound)", p.name(), p.direction()),
                 }
             }
             Outcome::Success

@@ -73,7 +73,7 @@ impl Watcher {
         let o = &s.outputs;
         if self.phase != Some(o.phase) {
             self.phase = Some(o.phase);
-            println!(
+            outln!(
                 "  t = {:7.3} s  {:<10}  x = {:8.4} m  v = {:6.3} m/s  M_k = {:7.0} N m  p = {:5.2} bar",
                 o.t,
                 o.phase.name(),
@@ -125,7 +125,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
     };
     let log = CandumpLog::create(&log_path, "vbus0", wall)
         .with_context(|| format!("cannot write {}", log_path.display()))?;
-    println!(
+    outln!(
         "hillsim demo: 9,500 kg truck on 10 degrees; the engine ramps the wheel torque to {:.0} N m \
          over 10 s; the brake ECU runs the paper's law (SPEC 10a); all over CAN frames on an \
          in-process bus, in {} time",
@@ -181,7 +181,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
                 e.reason()
             )
         })?;
-    print!(
+    out!(
         "{}",
         digest(
             "demo",
@@ -192,8 +192,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
             }
         )
     );
-    print!("{bus_line}");
-    println!(
+    out!("{bus_line}");
+    outln!(
         "  wrote {0}/trace.csv, {0}/summary.json, {0}/plot.png and {0}/demo.log ({lines} frames) in {1:.2} s",
         args.out.display(),
         wall0.elapsed().as_secs_f64()

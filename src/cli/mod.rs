@@ -3,6 +3,24 @@
 //! Owns argument structs, exit codes and what is printed. It must not hold physics or codec
 //! logic.
 
+/// `print!` that never panics: see `hillsim::report::print_out` (a closed pipe ends console
+/// output quietly; every file asked for is still written).
+macro_rules! out {
+    ($($arg:tt)*) => {
+        hillsim::report::print_out(format_args!($($arg)*))
+    };
+}
+
+/// `println!` that never panics (see [`out!`]).
+macro_rules! outln {
+    () => {
+        hillsim::report::print_out(format_args!("\n"))
+    };
+    ($($arg:tt)*) => {
+        hillsim::report::print_out(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 pub(crate) mod dbc;
 pub(crate) mod demo;
 pub(crate) mod ecu;

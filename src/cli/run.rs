@@ -198,8 +198,8 @@ async fn run_async(args: &RunArgs, bench: Bench) -> anyhow::Result<Outcome> {
         }
     }
     if let Some(o) = outcome {
-        print!("{}", telemetry_text(&o));
-        println!("TELEMETRY {}", telemetry_json(&o));
+        out!("{}", telemetry_text(&o));
+        outln!("TELEMETRY {}", telemetry_json(&o));
     }
     Ok(code)
 }

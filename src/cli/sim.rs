@@ -60,8 +60,8 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Outcome> {
         (rec.trace_path(), rec.summary_path(), rec.plot_path());
     let title = plot_title(&scenario.name, &scenario.description);
     rec.finish(&title, &PlotMarks::default(), Some(&doc))?;
-    print!("{}", digest(&scenario.name, &result));
-    println!(
+    out!("{}", digest(&scenario.name, &result));
+    outln!(
         "  wrote {}, {} and {}",
         trace_path.display(),
         summary_path.display(),

@@ -18,6 +18,7 @@ use super::json::write_json;
 use super::junit::write_junit;
 use super::limits::limit_marks;
 use super::recorder::{plot_title, Recorder};
+use super::stdout::print_out;
 use crate::config::{load_test_scenario, Scenario};
 use crate::testing::{evaluate, OfflineRunner, RunError, ScenarioResult, TestRunner};
 
@@ -113,7 +114,7 @@ pub fn run_batch(
         match run_one(runner, ts, dir.as_deref()) {
             Ok((r, ok)) => {
                 write_failed |= !ok;
-                print!("{}", console::scenario_text(&r));
+                print_out(format_args!("{}", console::scenario_text(&r)));
                 results.push(r);
             }
             Err(e) => {
@@ -122,7 +123,7 @@ pub fn run_batch(
             }
         }
     }
-    println!("{}", console::tally(&results));
+    print_out(format_args!("{}\n", console::tally(&results)));
     for (path, write) in [
         (
             junit,

@@ -11,6 +11,7 @@ mod testing_support;
 
 mod bus_socketcan;
 mod bus_transport;
+mod closed_stdout;
 mod codec_cantools_vectors;
 mod codec_cli;
 mod codec_codegen_fresh;
