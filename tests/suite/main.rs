@@ -23,6 +23,7 @@ mod config_vehicle;
 mod demo_cli;
 mod layering;
 mod model_statement;
+mod node_faults;
 mod node_lockstep;
 mod node_realtime;
 mod plant_acceptance;
