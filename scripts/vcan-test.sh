@@ -5,15 +5,17 @@
 #   scripts/vcan-test.sh [CASE...]     (as root; default: every case)
 #
 # Cases (what each checks: scripts/vcan/check.py):
-#   cycle-times      candump for 5 s: 0x200..0x203 at their GenMsgCycleTime within 20 %
-#                    (mean period; p99 reported), `cantools decode` decodes every frame
+#   cycle-times      candump for 5 s: 0x200..0x203 at their GenMsgCycleTime (mean period
+#                    within 1 % skipped slots plus the edges' lateness, p99 within one cycle
+#                    plus 20 ms), `cantools decode` decodes every frame, SimTime stays 0
 #   closed-loop      a python-can ECU (scripts/vcan/ecu_closed_loop.py) plays the engine ramp
 #                    and the paper's brake law; x(t) against `hillsim sim` of the same scenario
 #   malformed-flood  cansend frames of wrong length, unknown and extended IDs, then cangen at
 #                    full rate for 10 s: the plant's counters equal what candump saw sent, and
 #                    PlantState keeps its cycle
 #   link-down        `ip link set vcan0 down` for 2 s, then up: the plant survives, resumes
-#                    publishing, and counts the failed sends and the reconnect
+#                    publishing within the 1 s retry, counts each send due while down as
+#                    failed, and the reconnect
 #   sigterm          exit status 0; the --log holds every frame candump saw, ends with '\n'
 #
 # Steps: installs what it needs (scripts/vcan-setup.sh: QEMU, Debian's kernel, can-utils,

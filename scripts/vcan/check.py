@@ -26,6 +26,27 @@ LINE_RE = re.compile(
 )
 PLANT_IDS = ("200", "201", "202", "203")
 
+# ---- The limits of this judge ---------------------------------------------------------------
+# Each limit is derived once, here or where it is used, from the quantities stated below, and
+# is fixed: no limit grows with the run it judges. What the emulated guest may disturb is one
+# budget, STALL_BUDGET_S; a run whose own figure (the ECU's longest send gap, the clock map's
+# largest jump) exceeds it fails as too disturbed to judge, with that figure, instead of being
+# judged under a wider band. Every check prints its limit and the run's figure beside it.
+BUS_CYCLE_S = 0.010     # GenMsgCycleTime of 0x100, 0x101, 0x200..0x202 (dbc/hillsim.dbc),
+                        # and the python-can ECU's cycle
+GUEST_SCHED_S = 2 * BUS_CYCLE_S  # scheduling delay of one event in the emulated guest: 2 cycles
+STALL_BUDGET_S = 0.120  # longest stall of the guest a run may have and still be judged: the
+                        # largest clock-map error measured under load (commit e638e6e, ~120 ms)
+SKIP_SHARE = 0.01       # share of transmit slots a plant may skip (rt::periodic skips a slot
+                        # more than a period late): the 1 % of periods a p99 leaves unjudged
+MEAN_PERIOD_CAP = 0.05  # cap of the mean-period limit: a window so short that its edges alone
+                        # allow more (n - 1 < 2 GUEST_SCHED_S / (4 % cycle)) is too short to judge
+# The closed loop (scenarios/wheel-torque-ramp.toml on truck-9500.toml):
+RAMP_NM_PER_S = 9000.0 / 10.0       # the wheel-torque ramp, 0 to 9,000 N m in 10 s
+X_PER_NM = 1.0 / (2.0e6 * 0.475)    # stuck body position per wheel N m, 1 / (c_t r_dw) [m/(N m)]
+X_LSB_M = 1e-5                      # BodyDisplacement: 1e-5 m per bit (dbc/hillsim.dbc)
+TORQUE_LSB_WHEEL_NM = 0.1 * 40.0 * 0.87  # EngineTorque 0.1 N m per bit, at the wheels (u_tr eta_tr)
+
 
 class Case:
     def __init__(self, name):
@@ -142,7 +163,14 @@ def id_key(msg):
 
 
 def check_cycles(c, db, frames, t_from, t_to, ids=PLANT_IDS, label=""):
-    """Mean period of each plant message within 20 % of its GenMsgCycleTime; p99 reported."""
+    """Each plant message on its GenMsgCycleTime, judged on the mean and on the p99 period.
+
+    The plant sends on a fixed grid (rt::periodic), so over n frames the mean period is the
+    cycle plus (skipped slots x cycle + the last frame's lateness - the first's) / (n - 1):
+    limit SKIP_SHARE + GUEST_SCHED_S / ((n - 1) cycle), capped at MEAN_PERIOD_CAP. One period
+    is at most a cycle plus the lateness of its second frame: the p99 period within
+    cycle + GUEST_SCHED_S (a skipped slot is a period of 2 cycles: past that for 10 ms
+    messages, so the p99 allows skips in at most 1 % of the periods)."""
     for key in ids:
         msg = db.get_message_by_frame_id(int(key, 16))
         cycle = msg.cycle_time / 1000.0
@@ -152,10 +180,20 @@ def check_cycles(c, db, frames, t_from, t_to, ids=PLANT_IDS, label=""):
             c.ok(False, f"{label}0x{key} {msg.name}: fewer than 2 frames in {t_to - t_from:.1f} s")
             continue
         err = (st["mean"] - cycle) / cycle
-        c.ok(abs(err) <= 0.20,
-             f"{label}0x{key} {msg.name}: {st['n']} frames, mean period {st['mean'] * 1e3:.2f} ms "
-             f"({err * 100:+.1f} % of {cycle * 1e3:.0f} ms; limit 20 %), p50 {st['p50'] * 1e3:.2f} ms, "
-             f"p99 {st['p99'] * 1e3:.2f} ms, max {st['max'] * 1e3:.2f} ms")
+        limit = SKIP_SHARE + GUEST_SCHED_S / ((st["n"] - 1) * cycle)
+        if not c.ok(limit <= MEAN_PERIOD_CAP,
+                    f"{label}0x{key} {msg.name}: {st['n']} frames are enough to judge the mean "
+                    f"(its limit {limit * 100:.2f} % <= cap {MEAN_PERIOD_CAP * 100:.0f} %)"):
+            continue
+        c.ok(abs(err) <= limit,
+             f"{label}0x{key} {msg.name}: {st['n']} frames, mean period {st['mean'] * 1e3:.3f} ms "
+             f"({err * 100:+.2f} % of {cycle * 1e3:.0f} ms; limit {limit * 100:.2f} % = "
+             f"{SKIP_SHARE * 100:.0f} % skipped slots + {GUEST_SCHED_S * 1e3:.0f} ms edge "
+             f"lateness over {st['n'] - 1} periods)")
+        c.ok(st["p99"] <= cycle + GUEST_SCHED_S,
+             f"{label}0x{key} {msg.name}: p99 period {st['p99'] * 1e3:.2f} ms (limit "
+             f"{(cycle + GUEST_SCHED_S) * 1e3:.0f} ms = cycle + {GUEST_SCHED_S * 1e3:.0f} ms of "
+             f"guest scheduling), p50 {st['p50'] * 1e3:.2f} ms, max {st['max'] * 1e3:.2f} ms")
 
 
 def check_exit(c, meta, tele, sig="TERM"):
@@ -196,13 +234,15 @@ def case_cycle_times(c, d, args, db):
     c.ok(out.returncode == 0 and len(decoded) == len(frames) and not undecoded,
          f"cantools decode: {len(decoded)} of {len(frames)} frames decoded (exit "
          f"{out.returncode}){'; first failure: ' + undecoded[0] if undecoded else ''}")
-    # Decoded content that must hold for any plant: PlantClock's SimTime advances 100 ms per frame.
+    # Decoded content: nobody sends a brake frame in this case, and the plant does not step
+    # before its first one (node::core: paused until then), so every PlantClock's SimTime is
+    # 0 ms. A plant that stepped would show 100 ms more per frame; one that ran backwards or
+    # reset, any other value.
     clock = [db.decode_message(0x203, data)["SimTime"] for _, i, data in frames if i == "203"]
-    steps = [b - a for a, b in zip(clock, clock[1:])]
-    if steps:
-        # (It stands still until the first brake frame, which nobody sends in this case.)
-        c.ok(all(s >= 0 for s in steps),
-             f"PlantClock SimTime never runs backwards (steps {min(steps)}..{max(steps)} ms)")
+    if c.ok(bool(clock), f"{len(clock)} PlantClock frames decoded"):
+        c.ok(set(clock) == {0},
+             f"PlantClock SimTime stays 0 ms before the first brake frame (limit: exactly 0; "
+             f"seen {min(clock)}..{max(clock)} ms over {len(clock)} frames)")
     check_exit(c, meta, telemetry(d), "INT")
 
 
@@ -359,25 +399,33 @@ def case_closed_loop(c, d, args, db):
                f"{lag['p50'] * 1e3:.1f} ms, p99 {lag['p99'] * 1e3:.1f} ms, max "
                f"{lag['max'] * 1e3:.1f} ms")
 
-    # The tolerance. Structural delays of the loop: the plant holds each input frame up to one
-    # ECU cycle (10 ms) and applies it on its next 1 ms tick; x reaches the ECU up to one
-    # publishing cycle (10 ms) old; the ECU acts on its next cycle (10 ms): 3 cycles. vcan
-    # itself adds microseconds; the emulated guest adds scheduling delay, for which 2 more
-    # cycles are allowed: T = 5 cycles = 50 ms, as a time shift. Amplitude: 0.15 mm (1.9 % of
-    # e). In the elastic zone the tyre sticks and slips every ~0.4 s, and each slip (~0.1 s)
-    # stops where the torque during it leaves the body: x = (M_k - M_fw0) / (c_t r_dw), 1.05 um
-    # per N m. The emulated plant skips ticks, so the torque is applied at plant times known
-    # only to the clock map's error (up to ~120 ms measured under load): at the ramp's 900 N m/s
-    # that moves a stuck position by up to 0.11 mm; BodyDisplacement's 10 um step and the
-    # torque's 0.1 N m (3.5 N m at the wheels) add up to 0.014 mm. Measured: 0.08 mm and, on a
-    # loaded host, 0.108 mm. A plant 2 % off in mass is far outside (9.5 mm, tried offline on a
-    # recorded run).
+    # The tolerances, fixed (derived from the constants at the top):
+    # * Time shift T = 5 cycles = 50 ms. Structural delays of the loop: the plant holds each
+    #   input frame up to one ECU cycle and applies it on its next 1 ms tick; x reaches the
+    #   ECU up to one publishing cycle old; the ECU acts on its next cycle: 3 cycles; vcan
+    #   adds microseconds; the guest's scheduling delay GUEST_SCHED_S (2 cycles) on top.
+    # * Against the scenario (the ideal ramp), the plant held each torque until the ECU's next
+    #   frame: T plus the ECU's send gaps beyond one cycle, at most STALL_BUDGET_S.
+    # * Against the inputs as sent, in the plant's time: T plus the clock map's error, which
+    #   is at most its largest jump (below), at most STALL_BUDGET_S.
+    # * Amplitude: in the elastic zone the tyre sticks and slips every ~0.4 s, and each slip
+    #   stops where the torque during it leaves the body, x = (M_k - M_fw0) / (c_t r_dw): a
+    #   torque applied at a plant time off by the clock map's error (at most STALL_BUDGET_S)
+    #   moves a stuck position by RAMP_NM_PER_S * STALL_BUDGET_S * X_PER_NM (0.114 mm), and the
+    #   quantisation adds one BodyDisplacement bit and one torque bit at the wheels
+    #   (0.010 + 0.0037 mm): 0.127 mm. Measured before: 0.08 mm, 0.108 mm on a loaded host; a
+    #   plant 2 % off in mass is far outside (9.5 mm, tried offline on a recorded run).
+    # The run's own figures (longest send gap, largest clock-map jump) are checked against
+    # STALL_BUDGET_S first: over it, the run is too disturbed to judge and fails as such.
     tol_t = 5 * cycle
-    tol_x = 1.5e-4
-    # Against the scenario (the ideal ramp), the plant held each torque until the ECU's next
-    # frame; under emulation the ECU's frames are further apart than 10 ms (measured from its
-    # send log): the time tolerance grows by the longest gap beyond one cycle.
-    tol_scen = tol_t + max(0.0, max(gaps) - cycle)
+    tol_scen = tol_t + STALL_BUDGET_S
+    tol_x = RAMP_NM_PER_S * STALL_BUDGET_S * X_PER_NM + X_LSB_M + TORQUE_LSB_WHEEL_NM * X_PER_NM
+    gap_over = max(0.0, max(gaps) - cycle) if gaps else math.inf
+    # (A run that fails this is not judged under a wider band; the checks below still print.)
+    c.ok(gap_over <= STALL_BUDGET_S,
+         f"run judgeable: the ECU's longest send gap beyond one cycle {gap_over * 1e3:.1f} ms "
+         f"(limit {STALL_BUDGET_S * 1e3:.0f} ms, the guest's stall budget; over it the run is "
+         f"too disturbed to judge)")
 
     scen = os.path.join(args.repo, "scenarios", "wheel-torque-ramp.toml")
     sim, summary = run_sim(c, args, scen, os.path.join(d, "sim"),
@@ -396,7 +444,8 @@ def case_closed_loop(c, d, args, db):
         c.ok(abs(t_e_bus - t_e_sim) <= tol_scen,
              f"x = e reached at {t_e_bus:.3f} s on the bus, {t_e_sim:.3f} s offline "
              f"(difference {(t_e_bus - t_e_sim) * 1e3:+.1f} ms; limit {tol_scen * 1e3:.0f} ms "
-             f"= {tol_t * 1e3:.0f} ms + the ECU's longest send gap beyond 10 ms)")
+             f"= {tol_t * 1e3:.0f} ms + the stall budget {STALL_BUDGET_S * 1e3:.0f} ms; the "
+             f"ECU's longest send gap beyond 10 ms was {gap_over * 1e3:.1f} ms)")
         held = [s for s in bus_x if tol_scen <= s[0] <= t_e_sim - tol_scen]
         dev = tube_deviation(held, sim, tol_scen)
         worst = max(dev, key=lambda s: s[1]) if dev else (float("nan"), float("nan"))
@@ -439,7 +488,12 @@ def case_closed_loop(c, d, args, db):
     # The map is exact at each PlantClock frame (every 100 ms); between two, the plant may
     # have skipped ticks: the map's error there is at most the lag gained in that interval.
     jumps = [abs((b[0] - a[0]) - (b[1] - a[1])) for a, b in zip(tau.points, tau.points[1:])]
-    tol_p = tol_t + (max(jumps) if jumps else 0.0)
+    jump_max = max(jumps) if jumps else math.inf
+    c.ok(jump_max <= STALL_BUDGET_S,
+         f"run judgeable: {len(tau.points)} PlantClock frames map the ECU's time onto the "
+         f"plant's, largest jump {jump_max * 1e3:.1f} ms (limit {STALL_BUDGET_S * 1e3:.0f} ms, "
+         f"the guest's stall budget; over it the run is too disturbed to judge)")
+    tol_p = tol_t + STALL_BUDGET_S
     tx_p = [(tau(t), m_k, p) for t, m_k, p in tx]
     bus_p = [(tau(t), x) for t, x in bus_x]
     dur_p = tau(dur)
@@ -455,8 +509,9 @@ def case_closed_loop(c, d, args, db):
     c.ok(bool(dev) and worst[1] <= tol_x,
          f"whole run, plant time: x_bus within {tol_x * 1e3:.2f} mm of x_sim(t') of the inputs "
          f"as sent, for some |t - t'| <= {tol_p * 1e3:.0f} ms (= {tol_t * 1e3:.0f} ms + the "
-         f"clock map's largest error, {(tol_p - tol_t) * 1e3:.0f} ms), at {within} of {len(dev)} "
-         f"samples; worst {worst[1] * 1e3:.4f} mm at t = {worst[0]:.3f} s")
+         f"stall budget for the clock map's error, {STALL_BUDGET_S * 1e3:.0f} ms; its largest "
+         f"jump was {jump_max * 1e3:.1f} ms), at {within} of {len(dev)} samples; worst "
+         f"{worst[1] * 1e3:.4f} mm at t = {worst[0]:.3f} s")
     for width in (tol_t, 0.1, 0.2):
         dw = tube_deviation([s for s in bus_p if width <= s[0] <= dur_p - width], sim2, width)
         if dw:
@@ -573,25 +628,45 @@ def case_link_down(c, d, args, db):
     before = [f for f in frames if f[0] < t_down and f[1] in PLANT_IDS]
     c.ok(len(before) > 0, f"{len(before)} plant frames before the interface went down")
     # `ip link` itself takes a while in the emulated guest: the interface is surely down
-    # from when the command returned until the command to bring it up started.
+    # from when the command returned until the command to bring it up started. That no frame
+    # is on a down interface is the kernel's doing, not the plant's: recorded, not judged.
     t_dd, t_us = float(meta.get("t_down_done", t_down)), float(meta.get("t_up_start", t_up))
     during = [f for f in frames if t_dd + 0.05 < f[0] < t_us - 0.05]
-    c.ok(not during, f"no frames while vcan0 was down ({len(during)} seen in "
-         f"{t_us - t_dd - 0.1:.2f} s; ip link set down took {t_dd - t_down:.2f} s)")
+    c.info(f"{len(during)} frames seen while vcan0 was down ({t_us - t_dd - 0.1:.2f} s); ip link "
+           f"set down took {t_dd - t_down:.2f} s")
+    # The plant's side. Resuming: down, the bus layer retries opening every RETRY_S
+    # (bus::socketcan_bus, default 1 s), so it reopens within RETRY_S of the interface coming
+    # up, and each message is sent in its next slot: limit RETRY_S + its cycle + the guest's
+    # stall budget.
+    retry_s = 1.0
+    first_after = {}
     for key in PLANT_IDS:
-        name = db.get_message_by_frame_id(int(key, 16)).name
+        msg = db.get_message_by_frame_id(int(key, 16))
+        limit = retry_s + msg.cycle_time / 1000.0 + STALL_BUDGET_S
         after = [t for t, i, _ in frames if i == key and t >= t_up]
-        if c.ok(bool(after), f"0x{key} {name} published again after up"):
-            c.ok(after[0] - t_up <= 2.5,
-                 f"0x{key} {name} resumed {after[0] - t_up:.3f} s after up (limit 2.5 s: the "
-                 f"plant retries every second)")
+        if c.ok(bool(after), f"0x{key} {msg.name} published again after up"):
+            first_after[key] = after[0]
+            c.ok(after[0] - t_up <= limit,
+                 f"0x{key} {msg.name} resumed {after[0] - t_up:.3f} s after up (limit "
+                 f"{limit:.2f} s = the 1 s retry + one cycle + the stall budget)")
     resumed = [t for t, i, _ in frames if i == "202" and t >= t_up]
     if resumed:
         check_cycles(c, db, frames, resumed[0] + 0.2, t_stop, label="after resuming: ")
+    # Failed sends: the plant keeps its transmit schedule while down and every send fails and
+    # is counted (bus::SocketCanTx::send). At least the slots of the surely-down interval
+    # [t_down_done, t_up_start] less those a stall of the budget may skip; at most the slots
+    # from t_down to each message's first frame after up.
     sf = dig(tele, "bus", "send_failed")
+    lo = hi = 0
+    for key in PLANT_IDS:
+        cyc = db.get_message_by_frame_id(int(key, 16)).cycle_time / 1000.0
+        lo += max(0, math.floor((t_us - t_dd) / cyc) - math.ceil(STALL_BUDGET_S / cyc))
+        hi += math.ceil((first_after.get(key, t_stop) - t_down) / cyc) + 1
+    c.ok(isinstance(sf, int) and lo <= sf <= hi,
+         f"TELEMETRY bus.send_failed = {sf}: the plant counted its failed sends while down "
+         f"(limits {lo}..{hi}: the slots due while surely down less a stall, to the slots from "
+         f"the down command to its frames after up)")
     rc = dig(tele, "bus", "reconnects")
-    c.ok(isinstance(sf, int) and sf > 0, f"TELEMETRY bus.send_failed = {sf} (> 0: sends failed "
-         f"while down; about {2.0 / 0.01 * 3 + 20:.0f} frames were due)")
     c.ok(isinstance(rc, int) and rc >= 1, f"TELEMETRY bus.reconnects = {rc} (>= 1)")
     c.info(f"TELEMETRY tx.failed = {dig(tele, 'tx', 'failed')}")
     c.ok(drops == 0, f"candump reported {drops} dropped frames")
