@@ -61,25 +61,54 @@ fn closed_loop_over_frames_matches_the_offline_run() {
         }
     }
     assert_eq!(phases, [Phase::Stationary, Phase::Elastic, Phase::Rolling]);
-    // Over the bus the engine torque is a 10 ms zero-order hold (a mean delay of 5 ms, at most
-    // 10 ms) quantised to 0.1 N m, and the law sees x up to 10 ms late: x(t) agrees with the
-    // offline run within 20 ms of time shift plus 1 mm.
-    for &(t, x_off) in offline.iter().step_by(50).filter(|(t, _)| *t <= 14.9) {
-        let near: Vec<f64> = trace
+    // Tolerances, derived from the bus (10 ms cycle) and the DBC's quantisation:
+    // * Time shift T = 2 cycles = 20 ms: the engine torque reaches the plant as a 10 ms
+    //   zero-order hold (at most one cycle late), and the brake law decides its release on an
+    //   x up to one cycle old. (Measured: 10 ms suffices; 5 ms leaves 1.23 mm at 1 m/s.)
+    // * Amplitude: in the elastic zone the body sticks and breaks away (Karnopp, MODEL.md
+    //   section 5) where the drive torque passes the brake's hold, and x then stands at
+    //   (M_k - M_fw0) / (c_t r_dw). The torques differ from the offline run by half a bit of
+    //   the hold pressure (0.005 bar x k_b = 20 N m; the codec rounds), half a bit of
+    //   EngineTorque at the wheels (0.05 N m x u_tr eta_tr = 1.74 N m) and the ramp's rise over
+    //   one held cycle (900 N m/s x 10 ms = 9 N m): 30.7 N m / (c_t r_dw = 950,000 N) =
+    //   0.0324 mm. BodyDisplacement's 1e-5 m bit reaches only the law's release time, inside
+    //   T. Measured: 0.0272 mm at 8.88 s (was judged against 1 mm, every 50th row).
+    let p = VehicleParams::default();
+    let tol_t = 2.0 * 0.010;
+    let torque_nm = 0.005 * p.k_b_nm_per_bar + 0.05 * p.u_tr * p.eta_tr + 900.0 * 0.010;
+    let tol_x = torque_nm / (p.c_t * p.r_dw);
+    assert!(
+        (tol_x - 3.24e-5).abs() < 1e-6,
+        "derivation drifted: {tol_x}"
+    );
+    let mut worst = (0.0f64, 0.0);
+    for &(t, x_off) in offline.iter().filter(|(t, _)| *t <= 14.9) {
+        let from = trace.partition_point(|s| s.0 < t - tol_t - 1e-9);
+        let to = trace.partition_point(|s| s.0 <= t + tol_t + 1e-9);
+        let (lo, hi) = trace[from..to]
             .iter()
-            .filter(|(tb, _, _)| (tb - t).abs() <= 0.02)
-            .map(|s| s.1)
-            .collect();
-        let (lo, hi) = near
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(*x), b.max(*x))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), s| {
+                (a.min(s.1), b.max(s.1))
             });
-        assert!(
-            x_off >= lo - 1e-3 && x_off <= hi + 1e-3,
-            "t = {t}: offline x = {x_off}, bus x in [{lo}, {hi}]"
-        );
+        let off = (lo - x_off).max(x_off - hi).max(0.0);
+        if off > worst.0 {
+            worst = (off, t);
+        }
     }
+    assert!(
+        worst.0 <= tol_x,
+        "bus x leaves the offline x by {:.4} mm at t = {} s (limit {:.4} mm within {} ms)",
+        worst.0 * 1e3,
+        worst.1,
+        tol_x * 1e3,
+        tol_t * 1e3
+    );
+    eprintln!(
+        "lock-step vs offline: worst {:.4} mm at {} s (limit {:.4} mm)",
+        worst.0 * 1e3,
+        worst.1,
+        tol_x * 1e3
+    );
     // Every frame sent was received and accepted.
     let by_name = |n: &str| {
         report
