@@ -81,10 +81,17 @@ fn fig4_shows_four_curves_and_the_phases_that_occur() {
     assert_eq!(p.count(MARK_COLOUR), 0, "no marks were asked for");
     assert!(p.distinct_colours() > 20, "picture looks blank");
     if font_expected() {
-        assert!(p.dark_in_rows(0..40, 60) > 100, "no title text");
+        // Text lies outside the frame; drawn without a font, both counts are 0 (the old check,
+        // dark pixels in rows 0..40 and in the last 60 rows, counted the frame itself: 1,206
+        // and 1,240 without a font, so it passed on a picture with no text).
+        let (title, below) = p.text_outside_frame();
         assert!(
-            p.dark_in_rows(HEIGHT - 60..HEIGHT, 60) > 200,
-            "no legend text"
+            title > 100,
+            "no title text above the frame ({title} dark px)"
+        );
+        assert!(
+            below > 200,
+            "no tick labels or legend below the frame ({below} dark px)"
         );
     }
 }

@@ -62,6 +62,11 @@ fn without_a_font_the_plot_is_written_without_text() {
     for colour in [MK_COLOUR, V_COLOUR, X_COLOUR] {
         assert!(p.count(colour) >= 300, "curve {colour:?} missing");
     }
-    // The frame is black, but the top 10 rows (above it) hold only the title when there is text.
-    assert_eq!(p.dark_in_rows(0..10, 60), 0, "text drawn although no font");
+    // Only text goes outside the frame: nothing there (the old check, rows 0..10 blank, was
+    // blank with the font too, the title starting lower).
+    assert_eq!(
+        p.text_outside_frame(),
+        (0, 0),
+        "text drawn although no font"
+    );
 }

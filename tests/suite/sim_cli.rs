@@ -5,7 +5,10 @@ use std::path::Path;
 use std::process::Command;
 
 use hillsim::config::load_scenario;
+use hillsim::report::plot::{MK_COLOUR, V_COLOUR, X_COLOUR};
 use hillsim::sim::run_scenario;
+
+use crate::plot_support::Picture;
 
 fn hillsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hillsim"))
@@ -100,8 +103,12 @@ fn sim_writes_trace_summary_and_plot() {
     assert!(summary["break_away"]["m_k_nm"].as_f64().unwrap() > 180.0);
     assert!(summary["energy"]["residual_rel"].as_f64().unwrap() < 1e-3);
     assert!(summary["events"].as_array().unwrap().len() >= 3);
-    let png = std::fs::read(out.join("plot.png")).unwrap();
-    assert_eq!(&png[1..4], b"PNG");
+    // The plot has the run's curves (the old check read only the PNG signature).
+    let p = Picture::read(&out.join("plot.png"));
+    for (name, colour) in [("M_k", MK_COLOUR), ("v", V_COLOUR), ("x", X_COLOUR)] {
+        let n = p.count(colour);
+        assert!(n >= 300, "curve {name}: only {n} pixels of its colour");
+    }
 }
 
 #[test]

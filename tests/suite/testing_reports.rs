@@ -2,6 +2,7 @@
 //! xml.etree), escaping of hostile text, the JSON report, the console lines and the limit marks
 //! of the plot.
 
+use crate::plot_support::Picture;
 use crate::testing_support;
 
 use std::path::Path;
@@ -12,7 +13,7 @@ use hillsim::report::console::{scenario_text, tally};
 use hillsim::report::json::to_json;
 use hillsim::report::junit::{escape, to_junit};
 use hillsim::report::limits::limit_marks;
-use hillsim::report::plot::Axis;
+use hillsim::report::plot::{Axis, PlotMarks, MARK_COLOUR};
 use hillsim::report::recorder::Recorder;
 use hillsim::sim::FaultFiring;
 use hillsim::testing::{MessageTiming, PeriodStats, ScenarioResult, Verdict};
@@ -260,13 +261,25 @@ limit = 5.0
     assert_eq!(v[2], (2.0, Axis::Time), "the silence window starts");
     assert!(m.vlines[2].label.contains("silence rx BrakePressure"));
 
-    let dir = tempfile::tempdir().expect("temp dir");
-    let mut rec = Recorder::create(dir.path()).expect("output folder");
-    for row in &record.samples {
-        rec.row(row);
-    }
-    rec.finish(&s.name, &m, None).expect("plot written");
-    let png = dir.path().join("plot.png");
-    let bytes = std::fs::read(&png).unwrap();
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    // The recorder draws them: the marks' colour is in the picture it writes with the marks
+    // and absent from the one without (the old check read only the PNG signature, which a
+    // picture without any mark or curve has too).
+    let plot = |marks: &PlotMarks| {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut rec = Recorder::create(dir.path()).expect("output folder");
+        for row in &record.samples {
+            rec.row(row);
+        }
+        rec.finish(&s.name, marks, None).expect("plot written");
+        Picture::read(&dir.path().join("plot.png"))
+    };
+    let with = plot(&m).count(MARK_COLOUR);
+    let without = plot(&PlotMarks::default()).count(MARK_COLOUR);
+    eprintln!("mark pixels: {with} with the five marks, {without} without");
+    assert_eq!(without, 0);
+    // Five dashed lines (8 px on, 5 off) across a plot area of about 1,000 x 500 px.
+    assert!(
+        with > 1500,
+        "only {with} pixels of mark colour for five lines"
+    );
 }

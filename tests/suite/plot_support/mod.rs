@@ -58,6 +58,35 @@ impl Picture {
             .count()
     }
 
+    /// The rows of the plot frame's top and bottom lines: the first and the last row with
+    /// more than half of its pixels dark.
+    pub fn frame_rows(&self) -> (u32, u32) {
+        let full = |y: &u32| self.dark_in_rows(*y..*y + 1, 60) > self.width as usize / 2;
+        let top = (0..self.height)
+            .find(full)
+            .expect("the picture has a frame");
+        let bottom = (0..self.height)
+            .rev()
+            .find(full)
+            .expect("the picture has a frame");
+        (top, bottom)
+    }
+
+    /// Dark pixels above the frame's top line, and below its bottom line past the tick marks
+    /// (from the first blank row under it): only text goes there (the title above; tick
+    /// labels and the legend below), curves, bands and marks are drawn inside. Both are 0 on
+    /// a picture drawn without a font.
+    pub fn text_outside_frame(&self) -> (usize, usize) {
+        let (top, bottom) = self.frame_rows();
+        let blank = (bottom + 1..self.height)
+            .find(|y| self.dark_in_rows(*y..*y + 1, 60) == 0)
+            .unwrap_or(self.height);
+        (
+            self.dark_in_rows(0..top, 60),
+            self.dark_in_rows(blank..self.height, 60),
+        )
+    }
+
     /// Number of distinct colours.
     pub fn distinct_colours(&self) -> usize {
         let mut all: Vec<[u8; 3]> = self.rgb.clone();
