@@ -22,5 +22,6 @@ pub use offline::offline_scenario;
 pub use offline::{record_offline, OfflineRunner};
 pub use record::{MessageTiming, PeriodStats, TestRecord};
 pub use record_of::snapshot_sample;
+pub use record_of::{builtin_brake_of, engine_of};
 pub use runner::TestRunner;
 pub use virtual_runner::record_virtual;
