@@ -198,6 +198,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
         args.out.display(),
         wall0.elapsed().as_secs_f64()
     );
+    if hillsim::node::interrupted() {
+        eprintln!("interrupted: the demo stopped early; everything up to then was written");
+        return Ok(Outcome::Interrupted);
+    }
     Ok(Outcome::Success)
 }
 
@@ -244,7 +248,8 @@ fn run_real_time(
         runtime.block_on(async {
             let bus = VirtualBus::new();
             let cfg = NodeConfig::with_dt(Duration::from_secs_f64(DT));
-            let stop = tokio::time::sleep(Duration::from_secs_f64(duration));
+            // Ctrl-C or SIGTERM stops the demo early; everything up to then is written.
+            let stop = hillsim::node::stop_signal(Some(Duration::from_secs_f64(duration)));
             Session::new(bench, cfg)
                 .log(log)
                 .snapshots(snap_tx)

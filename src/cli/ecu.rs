@@ -68,7 +68,7 @@ pub fn run(args: &EcuArgs) -> anyhow::Result<Outcome> {
             "hillsim ecu: {:?} brake law on {}",
             args.law, args.interface
         );
-        let stop = super::stop::stop_signal(args.duration);
+        let stop = hillsim::node::stop_signal(args.duration.map(hillsim::node::seconds));
         let ecu = run_ecu(ecu, bus, stop).await;
         eprintln!(
             "hillsim ecu: stopped; brake {}",

@@ -10,6 +10,7 @@
 //! | 0 | success (every assertion passed, every file written) |
 //! | 1 | the run finished but failed: an assertion failed, a frame could not be decoded, an output file could not be written, the bus or a thread failed |
 //! | 2 | refused before anything ran: bad arguments, a DBC, binding, vehicle or scenario file refused (with `file:line:col`), a scenario the chosen runner cannot run, no SocketCAN |
+//! | 130 | `demo` or `test` stopped by Ctrl-C or SIGTERM; everything up to then was written (for `run` and `ecu`, a signal is the normal stop: 0) |
 
 use std::fmt;
 use std::process::ExitCode;
@@ -26,12 +27,16 @@ pub const SUCCESS: u8 = 0;
 pub const FAILED: u8 = 1;
 /// Exit code: refused before anything ran (the user's input must be corrected).
 pub const REFUSED: u8 = 2;
+/// Exit code: stopped by SIGINT or SIGTERM (128 + 2, the shell's code for Ctrl-C); what ran
+/// was written.
+pub const INTERRUPTED: u8 = 130;
 
 /// The exit codes, as the `--help` of every subcommand prints them.
 pub const HELP: &str = "Exit codes: 0 success; 1 the run finished but failed (an assertion, a \
 frame that does not decode, an output file that cannot be written, the bus); 2 refused before \
 anything ran (bad arguments, or a DBC, binding, vehicle or scenario file refused at \
-file:line:col).";
+file:line:col); 130 demo or test stopped by Ctrl-C or SIGTERM (what ran is written; for run \
+and ecu a signal is the normal stop, 0).";
 
 /// How a subcommand that ran to its end came out (an error that stopped it is an `Err`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -42,6 +47,8 @@ pub enum Outcome {
     Failed,
     /// Something was refused; what has been reported.
     Refused,
+    /// A signal stopped it; what ran has been written.
+    Interrupted,
 }
 
 impl Outcome {
@@ -51,6 +58,7 @@ impl Outcome {
             Outcome::Success => SUCCESS,
             Outcome::Failed => FAILED,
             Outcome::Refused => REFUSED,
+            Outcome::Interrupted => INTERRUPTED,
         }
     }
 }

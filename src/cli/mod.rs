@@ -27,5 +27,4 @@ pub(crate) mod ecu;
 pub(crate) mod exit;
 pub(crate) mod run;
 pub(crate) mod sim;
-pub(crate) mod stop;
 pub(crate) mod test;

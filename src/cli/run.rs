@@ -151,7 +151,7 @@ async fn run_async(args: &RunArgs, bench: Bench) -> anyhow::Result<Outcome> {
         args.duration
             .map_or(String::new(), |d| format!(", for {d} s"))
     );
-    let stop = super::stop::stop_signal(args.duration);
+    let stop = hillsim::node::stop_signal(args.duration.map(hillsim::node::seconds));
     let cfg = NodeConfig {
         dt: Duration::from_secs_f64(args.dt),
         rt_priority: args.rt_priority,

@@ -127,5 +127,6 @@ pub fn run(args: &TestArgs) -> anyhow::Result<Outcome> {
         BatchOutcome::Passed => Outcome::Success,
         BatchOutcome::Failed => Outcome::Failed,
         BatchOutcome::Refused => Outcome::Refused,
+        BatchOutcome::Interrupted => Outcome::Interrupted,
     })
 }

@@ -32,6 +32,9 @@ pub enum BatchOutcome {
     /// A scenario was refused before anything ran (bad file, or not runnable by this runner),
     /// or could not be run.
     Refused,
+    /// Ctrl-C or SIGTERM stopped a scenario; it was judged on what it recorded, the scenarios
+    /// after it were not run, and the reports were written.
+    Interrupted,
 }
 
 /// The `hillsim test --offline` batch: [`run_batch`] with the offline runner.
@@ -116,6 +119,15 @@ pub fn run_batch(
                 write_failed |= !ok;
                 print_out(format_args!("{}", console::scenario_text(&r)));
                 results.push(r);
+                if crate::node::interrupted() {
+                    let left = scenarios.len() - results.len();
+                    eprintln!(
+                        "interrupted: {} stopped early and judged on what it recorded; {left} \
+                         scenario(s) not run; the reports cover what ran",
+                        ts.path.display()
+                    );
+                    break;
+                }
             }
             Err(e) => {
                 eprintln!("error: {e}");
@@ -138,7 +150,9 @@ pub fn run_batch(
             }
         }
     }
-    if write_failed || results.iter().any(|r| !r.passed) {
+    if crate::node::interrupted() {
+        BatchOutcome::Interrupted
+    } else if write_failed || results.iter().any(|r| !r.passed) {
         BatchOutcome::Failed
     } else {
         BatchOutcome::Passed

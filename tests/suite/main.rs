@@ -22,6 +22,7 @@ mod codec_proptest;
 mod config_scenario;
 mod config_vehicle;
 mod demo_cli;
+mod interrupt;
 mod layering;
 mod model_statement;
 mod node_faults;
