@@ -11,6 +11,7 @@
 use std::path::PathBuf;
 
 use super::exit::{refused, Outcome};
+use super::progress::Progress;
 use hillsim::time::MonoTime;
 use std::sync::mpsc;
 use std::time::{Duration, Instant, SystemTime};
@@ -66,14 +67,17 @@ struct Watcher {
     phase: Option<Phase>,
     ledger: EnergyLedger,
     ticks: u64,
+    progress: Progress,
 }
 
 impl Watcher {
     fn observe(&mut self, s: &OutputSnapshot, events: &[Event]) {
         let o = &s.outputs;
+        self.progress.set((o.t * 1e3) as u64);
         if self.phase != Some(o.phase) {
             self.phase = Some(o.phase);
-            outln!(
+            self.progress.suspend(|| {
+                outln!(
                 "  t = {:7.3} s  {:<10}  x = {:8.4} m  v = {:6.3} m/s  M_k = {:7.0} N m  p = {:5.2} bar",
                 o.t,
                 o.phase.name(),
@@ -82,6 +86,7 @@ impl Watcher {
                 o.m_k,
                 s.brake_pressure_bar
             );
+            });
         }
         self.analysis.observe(o, events);
         self.seen += 1;
@@ -140,6 +145,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
         phase: None,
         ledger: EnergyLedger::default(),
         ticks: 0,
+        progress: Progress::new("demo", (args.duration * 1e3) as u64),
     };
     let handle = log.handle();
     let result = if args.fast {
@@ -158,6 +164,8 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
     let bus_line = result?;
     let lines = log.finish().unwrap_or(0);
     let (ledger, ticks) = (watcher.ledger, watcher.ticks);
+    let progress = std::mem::replace(&mut watcher.progress, Progress::new("", 0));
+    progress.finish();
     let summary = watcher.analysis.finish(ledger);
     let doc = SummaryDoc {
         scenario: "demo",

@@ -25,6 +25,7 @@ pub(crate) mod dbc;
 pub(crate) mod demo;
 pub(crate) mod ecu;
 pub(crate) mod exit;
+pub(crate) mod progress;
 pub(crate) mod run;
 pub(crate) mod sim;
 pub(crate) mod test;

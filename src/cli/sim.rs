@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use super::exit::{refused, Outcome};
+use super::progress::Progress;
 use hillsim::config::load_scenario;
 use hillsim::report::folder_name;
 use hillsim::report::plot::PlotMarks;
@@ -46,8 +47,13 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Outcome> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join(folder_name(&scenario.name)));
     let mut rec = Recorder::create(&out)?;
-    let result = run_scenario(&scenario, |s| rec.row(s))
-        .map_err(|e| refused(format!("{}: {e}", args.scenario.display())))?;
+    let mut progress = Progress::new("simulating", (scenario.duration_s * 1e3) as u64);
+    let result = run_scenario(&scenario, |s| {
+        progress.set((s.out.t * 1e3) as u64);
+        rec.row(s)
+    })
+    .map_err(|e| refused(format!("{}: {e}", args.scenario.display())))?;
+    progress.finish();
     let doc = SummaryDoc {
         scenario: &scenario.name,
         scenario_file: scenario.path.display().to_string(),

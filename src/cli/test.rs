@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use super::exit::{refused, Outcome};
+use super::progress::Progress;
 use hillsim::config::{DriveInput, EcuSpec, Scenario};
 use hillsim::report::{run_batch, BatchOutcome};
 use hillsim::sim::Sample;
@@ -116,13 +117,16 @@ pub fn run(args: &TestArgs) -> anyhow::Result<Outcome> {
         (None, true) => &OfflineRunner,
         (None, false) => &VirtualRunner,
     };
+    let mut progress = Progress::new("testing", 1000);
     let outcome = run_batch(
         &args.scenarios,
         runner,
         args.junit.as_deref(),
         args.json.as_deref(),
         args.out.as_deref(),
+        &mut |done| progress.set((done * 1000.0) as u64),
     );
+    progress.finish();
     Ok(match outcome {
         BatchOutcome::Passed => Outcome::Success,
         BatchOutcome::Failed => Outcome::Failed,

@@ -44,7 +44,14 @@ pub fn run_offline(
     json: Option<&Path>,
     out_dir: Option<&Path>,
 ) -> BatchOutcome {
-    run_batch(scenario_paths, &OfflineRunner, junit, json, out_dir)
+    run_batch(
+        scenario_paths,
+        &OfflineRunner,
+        junit,
+        json,
+        out_dir,
+        &mut |_| {},
+    )
 }
 
 /// The output folder for a scenario name: characters other than letters, digits, `.`, `-`
@@ -68,12 +75,16 @@ pub fn folder_name(name: &str) -> String {
 }
 
 /// Loads, checks, runs, judges and reports `scenario_paths` with `runner`; returns the exit code.
+///
+/// `progress` is told, as the runs go, the fraction of the batch's simulated time done (0 to 1),
+/// for a progress display.
 pub fn run_batch(
     scenario_paths: &[PathBuf],
     runner: &dyn TestRunner,
     junit: Option<&Path>,
     json: Option<&Path>,
     out_dir: Option<&Path>,
+    progress: &mut dyn FnMut(f64),
 ) -> BatchOutcome {
     if scenario_paths.is_empty() {
         eprintln!("error: no test scenario given");
@@ -112,9 +123,14 @@ pub fn run_batch(
     }
     let mut results: Vec<ScenarioResult> = Vec::new();
     let mut write_failed = false;
+    let total_s: f64 = scenarios.iter().map(|s| s.duration_s).sum();
+    let mut done_s = 0.0;
     for ts in &scenarios {
         let dir = out_dir.map(|d| d.join(folder_name(&ts.name)));
-        match run_one(runner, ts, dir.as_deref()) {
+        let mut at = |t: f64| progress(((done_s + t) / total_s).clamp(0.0, 1.0));
+        let run = run_one(runner, ts, dir.as_deref(), &mut at);
+        done_s += ts.duration_s;
+        match run {
             Ok((r, ok)) => {
                 write_failed |= !ok;
                 print_out(format_args!("{}", console::scenario_text(&r)));
@@ -165,6 +181,7 @@ fn run_one(
     runner: &dyn TestRunner,
     s: &Scenario,
     dir: Option<&Path>,
+    at: &mut dyn FnMut(f64),
 ) -> Result<(ScenarioResult, bool), RunError> {
     let mut ok = true;
     let mut rec = None;
@@ -183,6 +200,7 @@ fn run_one(
     }
     let started = Instant::now();
     let record = runner.record(s, &mut |row| {
+        at(row.out.t);
         if let Some(r) = rec.as_mut() {
             r.row(row);
         }

@@ -33,6 +33,7 @@ mod plant_behaviour;
 mod plant_kinematics;
 mod plot_fig4;
 mod plot_nofont;
+mod progress;
 mod resources;
 mod rt_loop;
 mod rt_mailbox;
