@@ -14,16 +14,27 @@
 //! `tokio::time::interval` of 1 ms, lateness measured against the instant each tick was
 //! scheduled for.
 //!
+//! For a soak (`scripts/soak.sh`), `--report-every S` prints one `SOAK|` line every S seconds
+//! while the node runs: `SOAK|elapsed_s|ticks|late_ticks|window_late_ticks|window_frames|
+//! window_period_err_p99_us|window_period_err_max_us`, the late ticks as the loop counts them
+//! (from the published snapshots) and the period error of the plant's 10 ms messages as a
+//! monitor node on the bus sees them in that window; `--cycle S` repeats the scripted inputs
+//! every S seconds, so a long run keeps passing through HOLD, the elastic zone and ROLL.
+//!
 //! Lines starting with `ROW|` are `ROW|run|metric|count|p50_us|p99_us|p99.9_us|max_us`, for the
 //! script's table; other lines are notes for a person.
 
+use std::collections::HashMap;
 use std::hint::black_box;
+use std::sync::mpsc;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use hillsim::bus::{CanRx, CanTx, Transport, VirtualBus};
+use hillsim::codec::CanId;
 use hillsim::ecu::signals::MessageIo;
 use hillsim::node::bench::Bench;
+use hillsim::node::core::OutputSnapshot;
 use hillsim::node::realtime::NodeConfig;
 use hillsim::node::session::{io_runtime, Session};
 use hillsim::node::transmit::TransmitMode;
@@ -56,6 +67,12 @@ enum Mode {
         /// Where the plant's messages are sent from.
         #[arg(long, value_enum, default_value_t = TransmitMode::default())]
         transmit: TransmitMode,
+        /// Print a `SOAK|` line every this many seconds (0: none).
+        #[arg(long, default_value_t = 0.0)]
+        report_every: f64,
+        /// Repeat the scripted inputs every this many seconds (0: never).
+        #[arg(long, default_value_t = 0.0)]
+        cycle: f64,
     },
     /// Baseline: the plant stepped from a plain tokio::time::interval of 1 ms.
     TokioInterval {
@@ -75,7 +92,19 @@ fn main() {
             spin_us,
             label,
             transmit,
-        } => physics(seconds, rt_priority, spin_us, transmit, &label),
+            report_every,
+            cycle,
+        } => physics(
+            seconds,
+            Soak {
+                report_every,
+                cycle,
+            },
+            rt_priority,
+            spin_us,
+            transmit,
+            &label,
+        ),
         Mode::TokioInterval { seconds } => tokio_interval(seconds),
     }
 }
@@ -102,8 +131,71 @@ fn scripted_inputs(t: f64) -> Inputs {
     }
 }
 
+/// The soak settings of a physics run.
+struct Soak {
+    report_every: f64,
+    cycle: f64,
+}
+
+/// Prints a `SOAK|` line every `every` until `end`: late ticks from the snapshots, the period
+/// error of the 10 ms messages (ids in `ids_10ms`) from `rx`.
+async fn soak_monitor(
+    mut rx: impl CanRx,
+    snapshots: mpsc::Receiver<OutputSnapshot>,
+    ids_10ms: Vec<CanId>,
+    every: Duration,
+    t0: MonoTime,
+    end: MonoTime,
+) {
+    let mut last_seen: HashMap<CanId, MonoTime> = HashMap::new();
+    let mut window = LatencyHistogram::new();
+    let mut frames = 0u64;
+    let (mut ticks, mut late, mut late_before) = (0u64, 0u64, 0u64);
+    let mut next = t0.plus(every);
+    let mut timer = PreciseTimer::new().expect("timerfd");
+    loop {
+        tokio::select! {
+            f = rx.recv() => {
+                let Some(f) = f else { return };
+                let id = f.frame.id();
+                if !ids_10ms.contains(&id) {
+                    continue;
+                }
+                if let Some(prev) = last_seen.insert(id, f.t) {
+                    let gap = f.t.saturating_since(prev) as i64;
+                    window.record(gap.abs_diff(10_000_000));
+                    frames += 1;
+                }
+            }
+            r = timer.sleep_until(next) => {
+                r.expect("timer");
+                for s in snapshots.try_iter() {
+                    ticks = s.ticks;
+                    late = s.tick_overruns;
+                }
+                let p = window.percentiles();
+                println!(
+                    "SOAK|{:.1}|{ticks}|{late}|{}|{frames}|{:.1}|{:.1}",
+                    next.saturating_since(t0) as f64 * 1e-9,
+                    late - late_before,
+                    p.p99_ns as f64 / 1e3,
+                    p.max_ns as f64 / 1e3
+                );
+                late_before = late;
+                window = LatencyHistogram::new();
+                frames = 0;
+                next = next.plus(every);
+                if next > end {
+                    return;
+                }
+            }
+        }
+    }
+}
+
 fn physics(
     seconds: f64,
+    soak: Soak,
     rt_priority: Option<i32>,
     spin_us: u64,
     transmit: TransmitMode,
@@ -130,11 +222,23 @@ fn physics(
     };
     let runtime = io_runtime().expect("tokio runtime");
     let run = Duration::from_secs_f64(seconds);
+    let ids_10ms: Vec<CanId> = bench
+        .tx_messages()
+        .iter()
+        .filter(|m| m.period_ns == 10_000_000)
+        .map(|m| m.bound.message().id)
+        .collect();
+    let (snap_tx, snap_rx) = mpsc::channel();
     let (outcome, published) = runtime.block_on(async move {
         let bus = VirtualBus::new();
         let (stim_tx, mut stim_rx) = bus.node("stimulus").split();
         let t0 = MonoTime::now();
         let end = t0.plus(run);
+        let monitor = (soak.report_every > 0.0).then(|| {
+            let (_, rx) = bus.node("monitor").split();
+            let every = Duration::from_secs_f64(soak.report_every);
+            tokio::spawn(soak_monitor(rx, snap_rx, ids_10ms, every, t0, end))
+        });
         // Inputs at random phases: gaps of 5 to 15 ms with nanosecond jitter, so arrivals
         // fall uniformly over the 1 ms tick. The plant's own frames are drained.
         let writer = tokio::spawn(async move {
@@ -145,7 +249,10 @@ fn physics(
                 next = next.plus_ns(rand::random_range(5_000_000..15_000_000));
                 timer.sleep_until(next).await.expect("timer");
                 while stim_rx.try_recv().is_some() {}
-                let t = next.saturating_since(t0) as f64 * 1e-9;
+                let mut t = next.saturating_since(t0) as f64 * 1e-9;
+                if soak.cycle > 0.0 {
+                    t %= soak.cycle;
+                }
                 let inputs = scripted_inputs(t);
                 let counter = (sent / 2 % 16) as f64;
                 let frame = if sent.is_multiple_of(2) {
@@ -168,10 +275,17 @@ fn physics(
             }
             sent
         });
-        let outcome = Session::new(&bench, cfg)
+        let mut session = Session::new(&bench, cfg);
+        if monitor.is_some() {
+            session = session.snapshots(snap_tx);
+        }
+        let outcome = session
             .run(bus.node("plant"), tokio::time::sleep(run))
             .await
             .expect("plant node");
+        if let Some(m) = monitor {
+            m.abort();
+        }
         (outcome, writer.await.expect("writer task"))
     });
     match &outcome.rt_refused {
