@@ -16,13 +16,14 @@
 //! plus `[ecu]`, `[[fault]]` and `[[assert]]`.
 //! * `name`, `description` (optional; the name defaults to the file stem).
 //! * `duration_s` (required), `dt_s` (default 0.001), `output_every_s` (default 0.01; a whole
-//!   number of steps).
+//!   number of steps); `duration_s / dt_s` at most [`MAX_STEPS`] (1e8 steps).
 //! * `vehicle = "file.toml"` or a `[vehicle]` table with an optional `file` and
 //!   single-parameter overrides (files relative to the scenario's folder).
 //! * exactly one of `[torque]` (`kind = "wheel" | "transmission"`, `points = [[t_s, N_m],
 //!   ...]`) and `[fuel]` (`supply` in 0..=1).
 //! * exactly one of `[brake]`, with `points = [[t_s, bar], ...]` or `law = "paper" | "safe"`
-//!   (and optional `hold_factor`, default 1.2), and `[ecu]`, the ECU under test:
+//!   (and optional `hold_factor`, default 1.2; a law needs `k_b_nm_per_bar > 0`), and
+//!   `[ecu]`, the ECU under test:
 //!   `kind = "builtin"` with `law` and optional `hold_factor` (the same law as `[brake] law`);
 //!   `kind = "bus"` (an ECU already on the bus); or `kind = "command"` with
 //!   `command = ["prog", "arg", ...]` (`{iface}` in an argument is replaced by the interface)
@@ -49,7 +50,7 @@ pub use inputs::{
 };
 pub use scenario::{
     load_scenario, load_test_scenario, parse_scenario, parse_test_scenario, Scenario, DEFAULT_DT_S,
-    DEFAULT_OUTPUT_EVERY_S,
+    DEFAULT_OUTPUT_EVERY_S, MAX_STEPS,
 };
 pub use table::{Table, TableError};
 pub use vehicle::{load_vehicle, parse_vehicle};

@@ -27,6 +27,13 @@ pub const DEFAULT_DT_S: f64 = 0.001;
 /// Default output interval [s] when `output_every_s` is not written.
 pub const DEFAULT_OUTPUT_EVERY_S: f64 = 0.01;
 
+/// Most steps a run may have (`duration_s / dt_s`). 1e8 steps are 28 hours of simulated time
+/// at the default 1 ms: about 20 s of the offline loop (0.2 us a step, release build), longer
+/// in virtual time, and when every step is a trace row (`hillsim test --offline --out`, some
+/// 180 bytes a row) 18 GB of trace. Beyond it the numbers are a slip (`dt_s = 1e-300`,
+/// `duration_s = 1e9`), not a run anyone can wait for or store.
+pub const MAX_STEPS: f64 = 1e8;
+
 /// How far `output_every_s / dt_s` may lie from a whole number.
 const MULTIPLE_TOLERANCE: f64 = 1e-9;
 
@@ -189,6 +196,17 @@ fn from_source(src: &Source, test: bool) -> Result<Scenario, ConfigError> {
     let drive = read_drive(src, &mut top, &vehicle)?;
     let output_every_s = read_output_interval(&mut top, dt_s)?;
     let brake = read_brake_side(&mut top)?;
+    if matches!(brake, BrakeInput::Ecu(EcuSpec::Builtin { .. })) && vehicle.k_b_nm_per_bar == 0.0 {
+        let e = top
+            .get("ecu")
+            .or_else(|| top.get("brake"))
+            .expect("a built-in law is read from [ecu] or [brake]");
+        return Err(e.key_error(
+            "names a built-in brake law, but the vehicle's k_b_nm_per_bar = 0: the law's hold \
+             pressure M_tb / k_b + p0 divides by zero (and no pressure would hold the truck); \
+             give k_b_nm_per_bar > 0",
+        ));
+    }
     let seed = match top.get("seed") {
         Some(e) => non_negative_integer(&e)?,
         None => 0,
@@ -250,6 +268,13 @@ fn read_times(top: &mut Fields<'_, '_>) -> Result<(f64, f64), ConfigError> {
         }
         None => DEFAULT_DT_S,
     };
+    let steps = duration_s / dt_s;
+    if steps > MAX_STEPS {
+        let e = top.get("dt_s").unwrap_or(duration);
+        return Err(e.error(format_args!(
+            "gives duration_s / dt_s = {duration_s} s / {dt_s} s = {steps:.3e} steps, more than              the limit of {MAX_STEPS:.0e} steps (28 h of simulated time at 1 ms): shorten              duration_s or lengthen dt_s"
+        )));
+    }
     Ok((duration_s, dt_s))
 }
 

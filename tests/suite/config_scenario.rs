@@ -621,3 +621,47 @@ fn a_syntax_error_is_located() {
 fn a_missing_scenario_file_is_refused_naming_it() {
     assert_missing_file_refused(|p| load_scenario(p).err());
 }
+
+// ---- run lengths no one can run, laws that would divide by zero ----
+
+#[test]
+fn a_step_count_beyond_the_limit_is_refused_with_the_limit() {
+    // 1e12 steps at the default 1 ms: the written duration is shown.
+    refused_at(
+        &case(&["duration_s = 1e9\n", WHEEL, PAPER]),
+        "1e9",
+        &["1.000e12 steps", "limit of 1e8 steps"],
+    );
+    // A step that makes the count absurd is shown where it is written.
+    refused_at(
+        &case(&[
+            HEAD,
+            "dt_s = 1e-300\noutput_every_s = 1e-300\n",
+            WHEEL,
+            PAPER,
+        ]),
+        "1e-300",
+        &["dt_s", "limit of 1e8 steps", "lengthen dt_s"],
+    );
+    // At the limit itself the scenario loads (1e8 steps of 1 ms).
+    let s = load(&case(&["duration_s = 1e5\n", WHEEL, PAPER])).expect("1e8 steps load");
+    assert_eq!(s.step_count() as f64, hillsim::config::MAX_STEPS);
+}
+
+#[test]
+fn a_brake_law_on_a_vehicle_without_brake_gain_is_refused() {
+    let no_gain = "[vehicle]\nk_b_nm_per_bar = 0.0\n";
+    refused_at(
+        &case(&[HEAD, no_gain, WHEEL, PAPER]),
+        "brake",
+        &["k_b_nm_per_bar = 0", "divides by zero"],
+    );
+    // A pressure table needs no gain to be computed: it loads (and simply does not brake).
+    load(&case(&[
+        HEAD,
+        no_gain,
+        WHEEL,
+        "[brake]\npoints = [[0.0, 3.0]]\n",
+    ]))
+    .expect("a pressure table with k_b = 0 loads");
+}
