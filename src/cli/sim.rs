@@ -3,7 +3,9 @@
 //!
 //! Owns the command's arguments and exit codes: 0 on success, 2 for a bad scenario or vehicle
 //! (with file and line) or one that needs a bus (faults, an ECU outside hillsim), 1 when an
-//! output file cannot be written. It must not simulate nor write files itself: `hillsim::sim`
+//! output file cannot be written, 3 when the simulation itself is not valid (a non-finite
+//! output, or the energy ledger off by more than 0.1 %; the files are still written). It must
+//! not simulate nor write files itself: `hillsim::sim`
 //! runs, `hillsim::report::recorder` writes.
 
 use std::path::{Path, PathBuf};
@@ -12,6 +14,7 @@ use std::process::ExitCode;
 use clap::Args;
 
 use hillsim::config::load_scenario;
+use hillsim::report::batch::EXIT_INVALID_SIMULATION;
 use hillsim::report::plot::PlotMarks;
 use hillsim::report::recorder::{plot_title, Recorder};
 use hillsim::report::summary::{digest, SummaryDoc};
@@ -87,5 +90,9 @@ pub fn run(args: &SimArgs) -> ExitCode {
         summary_path.display(),
         plot_path.display()
     );
+    if let Some(why) = result.summary.validity.problem() {
+        eprintln!("error: {}: {why}", args.scenario.display());
+        return ExitCode::from(EXIT_INVALID_SIMULATION as u8);
+    }
     ExitCode::SUCCESS
 }

@@ -6,7 +6,8 @@
 //! scenarios of one name refuse the batch: exit 2); each is run, judged and reported (a line
 //! per assertion, and under the output folder, through `super::recorder`, a trace and a plot
 //! with the limits drawn in); the JUnit and JSON reports at the end; exit 0 when all pass, 1
-//! when any assertion fails or a report cannot be written. It must not run or judge a
+//! when any assertion fails or a report cannot be written, 3 when a scenario's simulation
+//! itself was not valid. It must not run or judge a
 //! scenario itself: a `TestRunner` (offline, virtual time, a bus) runs, `crate::testing`
 //! judges.
 
@@ -27,6 +28,10 @@ pub const EXIT_PASS: i32 = 0;
 pub const EXIT_FAIL: i32 = 1;
 /// Exit code: a scenario was refused (bad file, or not runnable by this runner).
 pub const EXIT_BAD_SCENARIO: i32 = CONFIG_EXIT_CODE;
+/// Exit code: the simulation itself is not valid (an output not a finite number, or the
+/// energy ledger off by more than 0.1 %, `crate::sim::ENERGY_RESIDUAL_LIMIT`): its figures
+/// cannot be trusted, whatever the verdicts say. `hillsim sim` and `hillsim test` return it.
+pub const EXIT_INVALID_SIMULATION: i32 = 3;
 
 /// The `hillsim test --offline` batch: [`run_batch`] with the offline runner.
 pub fn run_offline(
@@ -132,7 +137,9 @@ pub fn run_batch(
             }
         }
     }
-    if write_failed || results.iter().any(|r| !r.passed) {
+    if results.iter().any(|r| !r.validity.valid) {
+        EXIT_INVALID_SIMULATION
+    } else if write_failed || results.iter().any(|r| !r.passed) {
         EXIT_FAIL
     } else {
         EXIT_PASS

@@ -7,7 +7,6 @@
 
 use super::plot::{Axis, Mark, PlotMarks};
 use crate::config::{Check, FaultKind, Scenario};
-use crate::sim::figures;
 use crate::testing::TestRecord;
 
 /// The marks for `scenario`'s limits over `record`.
@@ -36,10 +35,7 @@ pub fn limit_marks(scenario: &Scenario, record: &TestRecord) -> PlotMarks {
                     Axis::Torque,
                     format!("M_k,roll = {:.0} N m", record.m_k_roll),
                 ));
-                if let Some(t0) =
-                    figures::brake_release(&record.samples, record.m_k_roll, record.p0_bar)
-                        .torque_sufficient_s
-                {
+                if let Some(t0) = record.figures.brake_release().torque_sufficient_s {
                     m.vlines.push(Mark::new(
                         t0 + limit_s,
                         Axis::Time,

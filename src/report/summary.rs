@@ -92,6 +92,9 @@ pub fn digest(name: &str, r: &RunResult) -> String {
         "  energy: in {:.1} J, residual {:.2e} of throughput",
         e.e_in, e.residual_rel
     );
+    if let Some(why) = s.validity.problem() {
+        let _ = writeln!(t, "  INVALID: {why}");
+    }
     let f = &s.flags;
     for (what, when) in [
         ("drive-wheel adhesion exceeded (P9)", f.adhesion_exceeded_s),

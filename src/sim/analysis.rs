@@ -2,13 +2,15 @@
 //! hill-start figures.
 //!
 //! Owns the summary's figures that only it reports: break-away and its torque, `x = e`
-//! reached, every mode change, stick and break-away, the largest backward travel, the flags;
+//! reached, every mode change, stick and break-away, the largest backward travel, the flags,
+//! the run's validity (`super::validity`);
 //! roll-back and move-off are `super::figures`' trackers, the ones the verdicts use. It is fed
 //! every step's outputs and events and must not drive the plant.
 
 use serde::Serialize;
 
 use super::figures::{MoveOff, Rollback};
+use super::validity::{NonFinite, Validity};
 use crate::plant::{EnergyLedger, Event, EventKind, Flags, Outputs, Phase, RearMode};
 /// Most events kept in a summary; later ones are counted only.
 const MAX_EVENTS: usize = 10_000;
@@ -90,6 +92,8 @@ pub struct Summary {
     pub final_state: FinalState,
     /// Energy ledger (SPEC section 8).
     pub energy: EnergyLedger,
+    /// Whether the simulation itself is valid: finite outputs, the ledger balanced.
+    pub validity: Validity,
 }
 
 /// Builds a [`Summary`] from every step of a run.
@@ -109,6 +113,7 @@ pub struct Analysis {
     flags: FlagTimes,
     /// The phase last seen (the last entry of `phases`).
     phase: Option<Phase>,
+    non_finite: NonFinite,
     /// The end of the run so far (only these fields of the last outputs are kept, so that a
     /// step does not copy a whole `Outputs`).
     last: FinalState,
@@ -132,6 +137,7 @@ impl Analysis {
             events_not_kept: 0,
             flags: FlagTimes::default(),
             phase: None,
+            non_finite: NonFinite::default(),
             last: FinalState {
                 t_s: initial.t,
                 x_m: initial.x,
@@ -183,6 +189,7 @@ impl Analysis {
                 phase: o.phase,
             });
         }
+        self.non_finite.observe(o);
         let f = &o.flags;
         if *f != Flags::default() {
             let first = |slot: &mut Option<f64>, raised: bool| {
@@ -220,6 +227,7 @@ impl Analysis {
             events_not_kept: self.events_not_kept,
             flags: self.flags,
             final_state: self.last,
+            validity: Validity::judge(&self.non_finite, Some(&energy)),
             energy,
         }
     }

@@ -1,11 +1,11 @@
 //! The figures of a run: what the summary reports and what assertions are judged on, each
 //! defined once.
 //!
-//! Owns the definitions of roll-back and move-off time (as trackers fed one sample at a
-//! time, which `super::analysis` uses for the summary, and over a run's samples for the
-//! verdicts, so the two cannot disagree), time in a phase, peak jerk (filtered, see
-//! `crate::config::Check::MaxPeakJerk`), brake-release delay, timeout time, and the account
-//! of what each declared fault did ([`FaultFiring`]). It must not compare with limits (that
+//! Owns the definitions of roll-back and move-off time, time in a phase, brake-release delay
+//! and timeout time, each as a tracker fed one sample at a time (which `super::analysis` uses
+//! for the summary and `super::run_figures` for the verdicts, so the two cannot disagree) and
+//! over a slice of samples, and the account of what each declared fault did
+//! ([`FaultFiring`]). Peak jerk is `super::jerk`'s (re-exported here). It must not compare with limits (that
 //! is `crate::testing::evaluate`) nor print.
 
 use serde::Serialize;
@@ -93,54 +93,7 @@ pub fn time_in_phase(
     })
 }
 
-/// Peak `|jerk|` [m/s^3] and its time, jerk as defined on `crate::config::Check::MaxPeakJerk` with window
-/// `w`; `None` when the record is shorter than `2 w`.
-pub fn peak_jerk(samples: &[Sample], w: f64) -> Option<(f64, f64)> {
-    if samples.len() < 2 {
-        return None;
-    }
-    // A[i]: trapezoidal integral of the acceleration from the first sample to sample i.
-    let mut area = Vec::with_capacity(samples.len());
-    area.push(0.0);
-    for pair in samples.windows(2) {
-        let dt = pair[1].out.t - pair[0].out.t;
-        let last = area.last().copied().unwrap_or(0.0);
-        area.push(last + 0.5 * (pair[0].out.accel + pair[1].out.accel) * dt);
-    }
-    let t0 = samples[0].out.t;
-    // Relative slack so that a window ending exactly on the first sample counts.
-    let eps = 1e-9 * w.max(1.0);
-    let mut peak: Option<(f64, f64)> = None;
-    for (i, s) in samples.iter().enumerate() {
-        let t = s.out.t;
-        if t - 2.0 * w < t0 - eps {
-            continue;
-        }
-        let a1 = area_at(samples, &area, t - w);
-        let a2 = area_at(samples, &area, (t - 2.0 * w).max(t0));
-        let j = ((area[i] - 2.0 * a1 + a2) / (w * w)).abs();
-        if peak.is_none_or(|(p, _)| j > p) {
-            peak = Some((j, t));
-        }
-    }
-    peak
-}
-
-/// The integral `A` at time `t`, linear between samples (clamped to the record).
-fn area_at(samples: &[Sample], area: &[f64], t: f64) -> f64 {
-    let k = samples.partition_point(|s| s.out.t <= t);
-    if k == 0 {
-        return area[0];
-    }
-    if k == samples.len() {
-        return area[k - 1];
-    }
-    let (s0, s1) = (&samples[k - 1].out, &samples[k].out);
-    let f = (t - s0.t) / (s1.t - s0.t);
-    // The exact integral of the linear acceleration over [s0.t, t].
-    let a_t = s0.accel + f * (s1.accel - s0.accel);
-    area[k - 1] + 0.5 * (s0.accel + a_t) * (t - s0.t)
-}
+pub use super::jerk::{peak_jerk, PeakJerk};
 
 /// When the wheel torque first reached `M_k,roll`, and the first time at or after it that the
 /// brake pressure was at or below `p0`.
@@ -154,47 +107,107 @@ pub struct BrakeRelease {
     pub final_pressure_bar: f64,
 }
 
+/// The brake release figures, fed one sample at a time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeReleaseTracker {
+    m_k_roll: f64,
+    p0_bar: f64,
+    figures: BrakeRelease,
+}
+
+impl BrakeReleaseTracker {
+    /// A tracker for a vehicle with roll-on torque `m_k_roll` [N m] and brake threshold
+    /// `p0_bar` [bar].
+    pub fn new(m_k_roll: f64, p0_bar: f64) -> Self {
+        BrakeReleaseTracker {
+            m_k_roll,
+            p0_bar,
+            figures: BrakeRelease {
+                torque_sufficient_s: None,
+                released_s: None,
+                final_pressure_bar: f64::NAN,
+            },
+        }
+    }
+
+    /// Takes one sample.
+    pub fn observe(&mut self, s: &Sample) {
+        let f = &mut self.figures;
+        if f.torque_sufficient_s.is_none() && s.out.m_k >= self.m_k_roll {
+            f.torque_sufficient_s = Some(s.out.t);
+        }
+        if f.torque_sufficient_s.is_some()
+            && f.released_s.is_none()
+            && s.pressure_bar <= self.p0_bar
+        {
+            f.released_s = Some(s.out.t);
+        }
+        f.final_pressure_bar = s.pressure_bar;
+    }
+
+    /// The figures so far.
+    pub fn figures(&self) -> BrakeRelease {
+        self.figures
+    }
+}
+
 /// The brake release figures of a run's samples, for a vehicle with roll-on torque
 /// `m_k_roll` [N m] and brake threshold `p0_bar` [bar].
 pub fn brake_release(s: &[Sample], m_k_roll: f64, p0_bar: f64) -> BrakeRelease {
-    let start = s.iter().position(|x| x.out.m_k >= m_k_roll);
-    let released = start.and_then(|i| {
-        s[i..]
-            .iter()
-            .find(|x| x.pressure_bar <= p0_bar)
-            .map(|x| x.out.t)
-    });
-    BrakeRelease {
-        torque_sufficient_s: start.map(|i| s[i].out.t),
-        released_s: released,
-        final_pressure_bar: s.last().map_or(f64::NAN, |x| x.pressure_bar),
+    let mut b = BrakeReleaseTracker::new(m_k_roll, p0_bar);
+    for x in s {
+        b.observe(x);
     }
+    b.figures()
 }
 
 /// Time the selected timeout flag(s) were up [s], and when first.
 pub fn timeout_time(samples: &[Sample], input: InputSel) -> (f64, Option<f64>) {
-    let up = |s: &Sample| match input {
+    time_where(samples, |s| timeout_up(s, input))
+}
+
+/// True when the selected timeout flag(s) are up in `s`.
+pub fn timeout_up(s: &Sample, input: InputSel) -> bool {
+    match input {
         InputSel::Torque => s.torque_timeout,
         InputSel::Brake => s.brake_timeout,
         InputSel::Any => s.torque_timeout || s.brake_timeout,
-    };
-    time_where(samples, up)
+    }
 }
 
-/// Time during which `hit` holds [s] (a sample stands for the interval since the one before
-/// it), and the first sample time it holds.
-fn time_where(samples: &[Sample], hit: impl Fn(&Sample) -> bool) -> (f64, Option<f64>) {
-    let mut total = 0.0;
-    let mut first = None;
-    for (i, s) in samples.iter().enumerate() {
-        if hit(s) {
-            first.get_or_insert(s.out.t);
-            if i > 0 {
-                total += s.out.t - samples[i - 1].out.t;
+/// Time during which a condition holds [s] (a sample stands for the interval since the one
+/// before it), and the first sample time it holds; fed one sample at a time.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TimeWhere {
+    total: f64,
+    first: Option<f64>,
+}
+
+impl TimeWhere {
+    /// Takes whether the condition holds at time `t`, the sample before having been at `prev`.
+    pub fn observe(&mut self, hit: bool, t: f64, prev: Option<f64>) {
+        if hit {
+            self.first.get_or_insert(t);
+            if let Some(p) = prev {
+                self.total += t - p;
             }
         }
     }
-    (total, first)
+
+    /// The time [s] and the first time it held.
+    pub fn figures(&self) -> (f64, Option<f64>) {
+        (self.total, self.first)
+    }
+}
+
+fn time_where(samples: &[Sample], hit: impl Fn(&Sample) -> bool) -> (f64, Option<f64>) {
+    let mut w = TimeWhere::default();
+    let mut prev = None;
+    for s in samples {
+        w.observe(hit(s), s.out.t, prev);
+        prev = Some(s.out.t);
+    }
+    w.figures()
 }
 
 /// What one declared fault did during a run.

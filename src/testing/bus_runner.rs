@@ -17,7 +17,7 @@ use crate::bus::{CanRx, SocketCanBus, SocketCanConfig};
 use crate::config::{EcuSpec, Scenario, DEFAULT_STARTUP_S};
 use crate::plant::Plant;
 use crate::sim::Sample;
-use crate::testing::record::TestRecord;
+use crate::testing::record::{figures_for, validity_of, TestRecord};
 
 use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
 use crate::node::bench::Bench;
@@ -141,16 +141,19 @@ pub fn record_bus(
         stop_child(c);
     }
     let (_outcome, arrivals, firings) = result?;
-    let mut samples = Vec::new();
+    let mut figures = figures_for(ts, plant.m_k_roll(), ts.vehicle.p0_bar);
+    let mut ledger = None;
     for s in snap_rx.try_iter() {
         let sample = snapshot_sample(&s);
-        samples.push(sample);
+        figures.observe(&sample);
+        ledger = Some(s.ledger);
         row(&sample);
     }
     let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: format!("bus {iface}"),
-        samples,
+        validity: validity_of(&figures, ledger.as_ref()),
+        figures,
         messages,
         faults_fired: firings,
         m_k_roll: plant.m_k_roll(),

@@ -1,15 +1,15 @@
 //! Verdicts: each assertion of a scenario compared with its figure from a [`TestRecord`].
 //!
 //! Owns [`Verdict`], [`ScenarioResult`] and the wording of each verdict's message (the
-//! measured value beside its limit). It must not compute figures (`crate::sim::figures` does,
+//! measured value beside its limit), and the verdict added when the simulation itself was not
+//! valid. It must not compute figures (`crate::sim::figures` does,
 //! for the summary alike) nor write files (`crate::report` does).
 
 use serde::Serialize;
 
 use super::record::{MessageTiming, TestRecord};
 use crate::config::{Assertion, Check, InputSel, Scenario};
-use crate::sim::figures;
-use crate::sim::{FaultFiring, MOVE_OFF_DISTANCE};
+use crate::sim::{FaultFiring, Validity, MOVE_OFF_DISTANCE};
 
 /// The outcome of one assertion.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -67,15 +67,30 @@ pub struct ScenarioResult {
     pub messages: Vec<MessageTiming>,
     /// Wall-clock time of the run [s] (for JUnit's `time`).
     pub wall_time_s: f64,
+    /// Whether the simulation itself was valid; when it was not, the verdicts end with a
+    /// failed `simulation_valid` one and the scenario fails.
+    pub validity: Validity,
 }
 
-/// Judges every assertion of `scenario` on `record`.
+/// Judges every assertion of `scenario` on `record`, and the validity of its simulation.
 pub fn evaluate(scenario: &Scenario, record: &TestRecord, wall_time_s: f64) -> ScenarioResult {
-    let verdicts: Vec<Verdict> = scenario
+    let mut verdicts: Vec<Verdict> = scenario
         .assertions
         .iter()
         .map(|a| judge(a, record))
         .collect();
+    if let Some(why) = record.validity.problem() {
+        verdicts.push(Verdict {
+            name: "simulation_valid".to_string(),
+            kind: "simulation_valid".to_string(),
+            limit: Some(record.validity.energy_residual_limit),
+            measured: Some(record.validity.energy_residual_rel),
+            unit: "of energy throughput".to_string(),
+            passed: false,
+            expect_failure: false,
+            message: why,
+        });
+    }
     ScenarioResult {
         name: scenario.name.clone(),
         description: scenario.description.clone(),
@@ -86,6 +101,7 @@ pub fn evaluate(scenario: &Scenario, record: &TestRecord, wall_time_s: f64) -> S
         faults_fired: record.faults_fired.clone(),
         messages: record.messages.clone(),
         wall_time_s,
+        validity: record.validity.clone(),
     }
 }
 
@@ -121,8 +137,8 @@ pub fn judge(a: &Assertion, r: &TestRecord) -> Verdict {
 
 /// The check's own outcome.
 fn check(a: &Assertion, r: &TestRecord) -> Verdict {
-    let s = &r.samples;
-    if s.is_empty() {
+    let s = &r.figures;
+    if s.count() == 0 {
         return verdict(
             a,
             None,
@@ -132,10 +148,10 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             "the record holds no sample: nothing to judge".to_string(),
         );
     }
-    let end = s[s.len() - 1].out.t;
+    let end = s.end_s();
     match &a.check {
         Check::MaxRollback { limit_m } => {
-            let (m, at) = figures::largest_rollback(s);
+            let (m, at) = s.largest_rollback();
             let passed = m <= *limit_m;
             let op = if passed { "<=" } else { ">" };
             let mut msg = format!("measured {m:.3} m {op} limit {limit_m:.3} m");
@@ -145,13 +161,13 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             verdict(a, Some(*limit_m), Some(m), "m", passed, msg)
         }
         Check::MinRollback { limit_m } => {
-            let (m, _) = figures::largest_rollback(s);
+            let (m, _) = s.largest_rollback();
             let passed = m >= *limit_m;
             let op = if passed { ">=" } else { "<" };
             let msg = format!("measured {m:.3} m {op} limit {limit_m:.3} m");
             verdict(a, Some(*limit_m), Some(m), "m", passed, msg)
         }
-        Check::MaxTimeToMoveOff { limit_s } => match figures::time_to_move_off(s) {
+        Check::MaxTimeToMoveOff { limit_s } => match s.time_to_move_off() {
             Some(t) => {
                 let passed = t <= *limit_s;
                 let op = if passed { "<=" } else { ">" };
@@ -174,7 +190,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             phase,
             while_rear_mode,
         } => {
-            let (time, first) = figures::time_in_phase(s, *phase, *while_rear_mode);
+            let (time, first) = s.time_in_phase(*phase, *while_rear_mode);
             let cond = match while_rear_mode {
                 Some(m) => format!("{phase} while {m}"),
                 None => phase.to_string(),
@@ -194,8 +210,8 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
         Check::MaxPeakJerk {
             limit_mps3,
             window_s,
-        } => match figures::peak_jerk(s, *window_s) {
-            Some((j, t)) => {
+        } => match s.peak_jerk(*window_s) {
+            Some(Some((j, t))) => {
                 let passed = j <= *limit_mps3;
                 let op = if passed { "<=" } else { ">" };
                 let msg = format!(
@@ -204,7 +220,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                 );
                 verdict(a, Some(*limit_mps3), Some(j), "m/s^3", passed, msg)
             }
-            None => verdict(
+            Some(None) => verdict(
                 a,
                 Some(*limit_mps3),
                 None,
@@ -212,12 +228,20 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                 false,
                 format!(
                     "the record ({:.3} s) is shorter than two filter windows of {window_s} s",
-                    end - s[0].out.t
+                    end - s.start_s()
                 ),
+            ),
+            None => verdict(
+                a,
+                Some(*limit_mps3),
+                None,
+                "m/s^3",
+                false,
+                format!("the runner did not track the peak jerk over a window of {window_s} s"),
             ),
         },
         Check::BrakeReleasedWithin { limit_s } => {
-            let b = figures::brake_release(s, r.m_k_roll, r.p0_bar);
+            let b = s.brake_release();
             let roll = r.m_k_roll;
             let p0 = r.p0_bar;
             match (b.torque_sufficient_s, b.released_s) {
@@ -258,7 +282,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             }
         }
         Check::NoInputTimeout { input } => {
-            let (time, first) = figures::timeout_time(s, *input);
+            let (time, first) = s.timeout_time(*input);
             let what = input_words(*input);
             let (passed, msg) = match first {
                 None => (
@@ -275,7 +299,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             verdict(a, Some(0.0), Some(time), "s", passed, msg)
         }
         Check::ExpectInputTimeout { input, by_s } => {
-            let (_, first) = figures::timeout_time(s, *input);
+            let (_, first) = s.timeout_time(*input);
             let what = input_words(*input);
             match (first, by_s) {
                 (None, _) => verdict(

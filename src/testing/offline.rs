@@ -1,14 +1,14 @@
 //! The offline test runner: a scenario whose brake is a built-in law (or a pressure table) run
 //! through the offline simulator (`crate::sim::run_scenario`), no bus.
 //!
-//! Owns the offline form of a test run (every plant step recorded), the [`TestRecord`] built
+//! Owns the offline form of a test run (every plant step a sample), the [`TestRecord`] built
 //! from its rows, and the [`OfflineRunner`]. It refuses, before running anything, a scenario
 //! that needs a bus (faults, an ECU on the bus or spawned, bus-timing assertions) rather than
 //! pretend to run it. It must not implement a brake law or the plant.
 
 use std::path::PathBuf;
 
-use super::record::TestRecord;
+use super::record::{figures_for, TestRecord};
 use super::runner::TestRunner;
 use crate::config::Scenario;
 use crate::plant::{ParamError, Plant};
@@ -53,9 +53,9 @@ pub fn record_offline(
         source,
     };
     let plant = Plant::new(s.vehicle.clone()).map_err(vehicle_error)?;
-    let mut samples = Vec::with_capacity(scenario.step_count() as usize + 1);
-    run_scenario(&scenario, |x| {
-        samples.push(*x);
+    let mut figures = figures_for(s, plant.m_k_roll(), s.vehicle.p0_bar);
+    let result = run_scenario(&scenario, |x| {
+        figures.observe(x);
         row(x);
     })
     .map_err(|e| match e {
@@ -67,7 +67,8 @@ pub fn record_offline(
     })?;
     Ok(TestRecord {
         runner: "offline".to_string(),
-        samples,
+        figures,
+        validity: result.summary.validity,
         messages: Vec::new(),
         faults_fired: Vec::new(),
         m_k_roll: plant.m_k_roll(),

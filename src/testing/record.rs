@@ -4,12 +4,17 @@
 //! data contract between whoever executes a test scenario (the offline path in
 //! `super::offline`, the virtual-time and bus runners) and the verdict layer. Its samples are
 //! `crate::sim::Sample`s and its fault account `crate::sim::FaultFiring`s. It must not run
-//! anything nor judge anything: runners fill it in, `super::evaluate` reads it.
+//! anything nor judge anything: runners fill it in, `super::evaluate` reads it. The samples
+//! themselves are not kept: a runner feeds each to the record's `crate::sim::RunFigures`,
+//! whose size does not grow with the run (the trace, streamed by `crate::report`, is where
+//! the samples go).
 
 use serde::Serialize;
 
 use crate::config::MessageDirection;
-use crate::sim::{FaultFiring, Sample};
+use crate::config::{Check, Scenario};
+use crate::plant::EnergyLedger;
+use crate::sim::{FaultFiring, RunFigures, Validity};
 
 /// Statistics of the measured periods of one message [s].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -92,8 +97,11 @@ impl MessageTiming {
 pub struct TestRecord {
     /// Which runner produced it (`"offline"`, `"virtual"`, `"bus"`), for the reports.
     pub runner: String,
-    /// Samples in time order (every plant step, or every published snapshot).
-    pub samples: Vec<Sample>,
+    /// The figures of the samples (every plant step, or every published snapshot), in time
+    /// order.
+    pub figures: RunFigures,
+    /// Whether the simulation itself was valid (finite outputs, the ledger balanced).
+    pub validity: Validity,
     /// Timing of the messages on the bus; empty offline.
     pub messages: Vec<MessageTiming>,
     /// One entry per declared fault (also those that never fired); empty offline.
@@ -104,4 +112,24 @@ pub struct TestRecord {
     pub p0_bar: f64,
     /// Static rear tyre deformation `e` [m] (SPEC 10, item 1).
     pub e_m: f64,
+}
+
+/// The figures a record of `s` must gather for its verdicts: those of a vehicle with roll-on
+/// torque `m_k_roll` and brake threshold `p0_bar`, with the peak jerk over every window its
+/// assertions ask for.
+pub fn figures_for(s: &Scenario, m_k_roll: f64, p0_bar: f64) -> RunFigures {
+    let windows: Vec<f64> = s
+        .assertions
+        .iter()
+        .filter_map(|a| match a.check {
+            Check::MaxPeakJerk { window_s, .. } => Some(window_s),
+            _ => None,
+        })
+        .collect();
+    RunFigures::new(m_k_roll, p0_bar, &windows)
+}
+
+/// The validity of a run with `figures` whose ledger at the end was `ledger`.
+pub fn validity_of(figures: &RunFigures, ledger: Option<&EnergyLedger>) -> Validity {
+    Validity::judge(figures.non_finite(), ledger)
 }

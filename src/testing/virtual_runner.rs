@@ -11,7 +11,7 @@ use crate::config::Scenario;
 use crate::ecu::EcuNode;
 use crate::plant::Plant;
 use crate::sim::Sample;
-use crate::testing::record::TestRecord;
+use crate::testing::record::{figures_for, validity_of, TestRecord};
 
 use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
 use crate::node::bench::Bench;
@@ -37,11 +37,13 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
         dt_s: ts.dt_s,
         duration_s: ts.duration_s,
     };
-    let mut samples = Vec::with_capacity((ts.duration_s / ts.dt_s) as usize + 1);
+    let mut figures = figures_for(ts, plant.m_k_roll(), ts.vehicle.p0_bar);
+    let mut ledger = None;
     let mut arrivals = Arrivals::new();
     run_lockstep(&bench, &mut ecus, cfg, &mut injector, None, |v| {
         let sample = snapshot_sample(v.snapshot);
-        samples.push(sample);
+        figures.observe(&sample);
+        ledger = Some(v.snapshot.ledger);
         row(&sample);
         for f in v.frames {
             arrivals
@@ -54,7 +56,8 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
     let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: "virtual".to_string(),
-        samples,
+        validity: validity_of(&figures, ledger.as_ref()),
+        figures,
         messages,
         faults_fired: injector.firings(),
         m_k_roll: plant.m_k_roll(),

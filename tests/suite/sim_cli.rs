@@ -178,3 +178,83 @@ fn summary_and_verdicts_measure_rollback_and_move_off_alike() {
         hillsim::sim::figures::time_to_move_off(&samples)
     );
 }
+
+/// A copy of the shipped safe-law test scenario with the rear tyre stiffness `c_t`.
+fn stiff_tyre_scenario(dir: &Path, c_t: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(scenario("hsa/safe-step-4500.toml")).unwrap();
+    let text = text.replace(
+        "vehicle = \"../truck-9500.toml\"",
+        &format!("[vehicle]\nc_t = {c_t}"),
+    );
+    assert!(
+        text.contains("c_t = "),
+        "the scenario names its vehicle file"
+    );
+    let path = dir.join(format!("ct-{c_t}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_blown_up_simulation_exits_3_and_says_so_in_console_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    // c_t = 1e50: the state stays finite but the ledger is off by ~1e71; c_t = 1e300: NaN.
+    for (c_t, non_finite) in [("1e50", false), ("1e300", true)] {
+        let path = stiff_tyre_scenario(dir.path(), c_t);
+        let out_dir = dir.path().join(format!("out-{c_t}"));
+        let out = hillsim()
+            .args([
+                "sim",
+                path.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(3),
+            "c_t = {c_t}:\n{stdout}\n{stderr}"
+        );
+        assert!(
+            stdout.contains("INVALID: the simulation itself is not valid"),
+            "{stdout}"
+        );
+        assert!(
+            stderr.contains("the simulation itself is not valid"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("energy ledger is off"), "{stderr}");
+        assert_eq!(
+            stderr.contains("is not a finite number"),
+            non_finite,
+            "{stderr}"
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+                .unwrap();
+        let v = &doc["validity"];
+        assert_eq!(v["valid"], false, "{v}");
+        assert_eq!(v["energy_residual_limit"], 1e-3);
+        assert_eq!(v["non_finite_output"].is_string(), non_finite, "{v}");
+        // The files are still written: the trace is what shows where it went wrong.
+        assert!(out_dir.join("trace.csv").exists() && out_dir.join("plot.png").exists());
+    }
+}
+
+#[test]
+fn every_shipped_run_writes_a_valid_validity() {
+    for name in [
+        "paper-fig4a.toml",
+        "paper-fig4b.toml",
+        "wheel-torque-ramp.toml",
+    ] {
+        let s = load_scenario(&scenario(name)).unwrap();
+        let r = run_scenario(&s, |_| {}).unwrap();
+        let v = &r.summary.validity;
+        assert!(v.valid && v.problem().is_none(), "{name}: {v:?}");
+        assert!(v.energy_residual_rel <= hillsim::sim::ENERGY_RESIDUAL_LIMIT);
+    }
+}

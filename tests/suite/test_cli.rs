@@ -190,3 +190,108 @@ limit = 12.0
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("pressure table"), "{err}");
 }
+
+/// A test scenario of the safe law holding the truck for `duration_s`, with `extra` added.
+fn long_hold(dir: &Path, duration_s: &str, extra: &str) -> PathBuf {
+    let path = dir.join(format!("hold-{duration_s}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "duration_s = {duration_s}\n{extra}[torque]\nkind = \"wheel\"\n\
+             points = [[0.0, 0.0], [5.0, 9000.0]]\n[ecu]\nkind = \"builtin\"\nlaw = \"safe\"\n\
+             [[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.5\n[[assert]]\n\
+             kind = \"max_peak_jerk_mps3\"\nlimit = 1000.0\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn a_run_of_absurd_length_is_refused_at_load_not_aborted() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = long_hold(dir.path(), "1e9", "");
+    for runner in ["--virtual", "--offline"] {
+        let out = hillsim()
+            .args(["test", path.to_str().unwrap(), runner])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{runner}: {stderr}");
+        assert!(stderr.contains("limit of 1e8 steps"), "{stderr}");
+    }
+}
+
+/// Runs `cmd` and returns its exit code and its peak resident memory [kB].
+#[allow(clippy::zombie_processes)] // reaped by wait4, which also gives its resource usage
+fn peak_rss_kb(cmd: &mut Command) -> (Option<i32>, i64) {
+    let child = cmd
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: rusage is plain data, all zeros a valid value.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `pid` is our child, not waited for yet; both pointers are to live locals.
+    let reaped = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(reaped, pid);
+    let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
+    (code, usage.ru_maxrss)
+}
+
+#[test]
+fn memory_does_not_grow_with_the_length_of_an_offline_test() {
+    // 1e6 steps, every one a sample: a record of every sample would hold about 250 MB.
+    let dir = tempfile::tempdir().unwrap();
+    let short = long_hold(dir.path(), "10", "");
+    let long = long_hold(dir.path(), "1000", "");
+    let (code, short_kb) = peak_rss_kb(hillsim().args(["test", "--offline"]).arg(&short));
+    assert_eq!(code, Some(0));
+    let (code, long_kb) = peak_rss_kb(hillsim().args(["test", "--offline"]).arg(&long));
+    assert_eq!(code, Some(0));
+    assert!(
+        long_kb < short_kb + 16 * 1024,
+        "1000 s peaked at {long_kb} kB, 10 s at {short_kb} kB"
+    );
+}
+
+#[test]
+fn a_blown_up_simulation_fails_its_scenario_with_exit_3_in_every_runner() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = long_hold(dir.path(), "12", "[vehicle]\nc_t = 1e50\n");
+    for runner in ["--virtual", "--offline"] {
+        let json = dir.path().join(format!("report{runner}.json"));
+        let out = hillsim()
+            .args(["test", path.to_str().unwrap(), runner, "--json"])
+            .arg(&json)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(out.status.code(), Some(3), "{runner}: {stdout}");
+        assert!(
+            stdout.contains("FAIL simulation_valid: the simulation itself is not valid"),
+            "{stdout}"
+        );
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let s = &doc["scenarios"][0];
+        assert_eq!(s["passed"], false);
+        assert_eq!(s["validity"]["valid"], false, "{s}");
+        let last = s["verdicts"].as_array().unwrap().last().unwrap().clone();
+        assert_eq!(last["kind"], "simulation_valid", "{last}");
+    }
+    // The same scenario with the shipped tyre is valid and passes: the check is not always on.
+    let fine = long_hold(dir.path(), "12", "");
+    let out = hillsim()
+        .args(["test", fine.to_str().unwrap(), "--offline"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}

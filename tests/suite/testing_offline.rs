@@ -115,7 +115,7 @@ fn vehicle_file_and_overrides_reach_the_run() {
     assert!((r.e_m - e).abs() < 1e-9, "{} vs {e}", r.e_m);
     assert_eq!(r.runner, "offline");
     assert_eq!(
-        r.samples.len(),
+        r.figures.count(),
         1001,
         "every 1 ms step and the initial state"
     );

@@ -14,9 +14,9 @@ use hillsim::report::junit::{escape, to_junit};
 use hillsim::report::limits::limit_marks;
 use hillsim::report::plot::Axis;
 use hillsim::report::recorder::Recorder;
-use hillsim::sim::FaultFiring;
+use hillsim::sim::{FaultFiring, NonFinite, Validity};
 use hillsim::testing::{MessageTiming, PeriodStats, ScenarioResult, Verdict};
-use testing_support::record_every;
+use testing_support::{record_of, samples_every};
 
 const HOSTILE: &str = "a<b & c>d \"q\" 'a' \u{1}\u{7}bell\ttab\nline\r\n]]> é ✓";
 
@@ -31,6 +31,10 @@ fn verdict(name: &str, passed: bool, message: &str) -> Verdict {
         expect_failure: false,
         message: message.into(),
     }
+}
+
+fn valid() -> Validity {
+    Validity::judge(&NonFinite::default(), None)
 }
 
 fn results() -> Vec<ScenarioResult> {
@@ -70,6 +74,7 @@ fn results() -> Vec<ScenarioResult> {
                 periods: PeriodStats::from_periods(&[0.01, 0.011]),
             }],
             wall_time_s: 0.25,
+            validity: valid(),
         },
         ScenarioResult {
             name: "plain".into(),
@@ -81,6 +86,7 @@ fn results() -> Vec<ScenarioResult> {
             faults_fired: Vec::new(),
             messages: Vec::new(),
             wall_time_s: 0.5,
+            validity: valid(),
         },
     ]
 }
@@ -246,7 +252,8 @@ kind = "max_peak_jerk_mps3"
 limit = 5.0
 "#;
     let s = parse_test_scenario(text, Path::new("marks.toml")).unwrap();
-    let record = record_every(0.01, 10.0, |r| r.out.m_k = 900.0 * r.out.t);
+    let rows = samples_every(0.01, 10.0, |r| r.out.m_k = 900.0 * r.out.t);
+    let record = record_of(&rows);
     let m = limit_marks(&s, &record);
     let h: Vec<(f64, Axis)> = m.hlines.iter().map(|k| (k.value, k.axis)).collect();
     assert_eq!(h, [(-0.05, Axis::Displacement), (8100.0, Axis::Torque)]);
@@ -262,7 +269,7 @@ limit = 5.0
 
     let dir = tempfile::tempdir().expect("temp dir");
     let mut rec = Recorder::create(dir.path()).expect("output folder");
-    for row in &record.samples {
+    for row in &rows {
         rec.row(row);
     }
     rec.finish(&s.name, &m, None).expect("plot written");

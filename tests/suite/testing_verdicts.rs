@@ -9,7 +9,7 @@ use hillsim::config::{parse_test_scenario, MessageDirection, Scenario};
 use hillsim::plant::{Phase, RearMode};
 use hillsim::sim::figures::peak_jerk;
 use hillsim::testing::{evaluate, MessageTiming, PeriodStats, TestRecord, Verdict};
-use testing_support::{record, M_K_ROLL, P0};
+use testing_support::{record, record_of, samples, M_K_ROLL, P0};
 
 /// A scenario holding the given `[[assert]]` bodies.
 fn scenario(asserts: &[&str]) -> Scenario {
@@ -121,36 +121,36 @@ fn never_phase_with_and_without_the_rear_mode_restriction() {
 
 #[test]
 fn peak_jerk_of_an_acceleration_step_is_the_step_over_the_window() {
-    let r = record(2.0, |s| {
+    let r = samples(2.0, |s| {
         s.out.accel = if s.out.t >= 1.0 { 1.0 } else { 0.0 }
     });
-    let (j, t) = peak_jerk(&r.samples, 0.05).unwrap();
+    let (j, t) = peak_jerk(&r, 0.05).unwrap();
     assert!((j - 20.0).abs() < 0.5, "peak {j} at {t}");
     assert!((1.0..1.11).contains(&t), "at {t}");
-    let (j, _) = peak_jerk(&r.samples, 0.1).unwrap();
+    let (j, _) = peak_jerk(&r, 0.1).unwrap();
     assert!((j - 10.0).abs() < 0.3, "peak {j}");
 }
 
 #[test]
 fn peak_jerk_of_a_ramp_is_its_slope_and_a_spike_is_filtered() {
     // a = 3 t: jerk 3 m/s^3 everywhere.
-    let r = record(1.0, |s| s.out.accel = 3.0 * s.out.t);
-    let (j, _) = peak_jerk(&r.samples, 0.05).unwrap();
+    let r = samples(1.0, |s| s.out.accel = 3.0 * s.out.t);
+    let (j, _) = peak_jerk(&r, 0.05).unwrap();
     assert!((j - 3.0).abs() < 1e-6, "{j}");
     // One 1 ms sample at 10 m/s^2: a naive derivative says 10^4 m/s^3, the filter
     // at most area / w^2 = 0.01 / 0.0025 = 4 m/s^3.
-    let r = record(1.0, |s| {
+    let r = samples(1.0, |s| {
         s.out.accel = if (s.out.t - 0.5).abs() < 1e-6 {
             10.0
         } else {
             0.0
         }
     });
-    let (j, _) = peak_jerk(&r.samples, 0.05).unwrap();
+    let (j, _) = peak_jerk(&r, 0.05).unwrap();
     assert!(j <= 4.0 + 1e-9 && j > 3.0, "{j}");
     // Too short a record for two windows.
-    let r = record(0.05, |_| {});
-    assert!(peak_jerk(&r.samples, 0.05).is_none());
+    let r = samples(0.05, |_| {});
+    assert!(peak_jerk(&r, 0.05).is_none());
 }
 
 #[test]
@@ -350,8 +350,55 @@ fn expect_fail_inverts_and_a_scenario_passes_only_if_all_pass() {
 
 #[test]
 fn an_empty_record_fails_every_assertion() {
-    let mut r = record(0.0, |_| {});
-    r.samples.clear();
+    let r = record_of(&[]);
     let v = fails("kind = \"max_rollback_m\"\nlimit = 1", &r);
     assert!(v.message.contains("no sample"), "{}", v.message);
+}
+
+#[test]
+fn figures_gathered_sample_by_sample_equal_those_of_the_whole_record() {
+    use hillsim::config::{load_test_scenario, InputSel};
+    use hillsim::sim::figures;
+    use hillsim::sim::RunFigures;
+    use hillsim::testing::record_offline;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/hsa/paper-slow-ramp.toml");
+    let s = load_test_scenario(&path).unwrap();
+    let mut all = Vec::new();
+    let r = record_offline(&s, |x| all.push(*x)).unwrap();
+    let f = &r.figures;
+    assert_eq!(f.count(), all.len() as u64);
+    assert_eq!(f.largest_rollback(), figures::largest_rollback(&all));
+    assert_eq!(f.time_to_move_off(), figures::time_to_move_off(&all));
+    for phase in [Phase::Rollback, Phase::Stationary, Phase::Sliding] {
+        for mode in [None, Some(RearMode::Hold), Some(RearMode::Roll)] {
+            assert_eq!(
+                f.time_in_phase(phase, mode),
+                figures::time_in_phase(&all, phase, mode)
+            );
+        }
+    }
+    for input in [InputSel::Torque, InputSel::Brake, InputSel::Any] {
+        assert_eq!(f.timeout_time(input), figures::timeout_time(&all, input));
+    }
+    let b = figures::brake_release(&all, r.m_k_roll, r.p0_bar);
+    assert_eq!(f.brake_release().torque_sufficient_s, b.torque_sufficient_s);
+    assert_eq!(f.brake_release().released_s, b.released_s);
+    // The scenario's jerk window (0.05 s) is tracked, bit for bit as over the whole record;
+    // another window was not asked for.
+    assert_eq!(f.peak_jerk(0.05), Some(peak_jerk(&all, 0.05)));
+    assert!(peak_jerk(&all, 0.05).is_some());
+    assert_eq!(f.peak_jerk(0.2), None);
+    // Any window gives the same peak gathered one sample at a time, and keeps 2 w of samples.
+    let g = RunFigures::of(&all, r.m_k_roll, r.p0_bar, &[0.2, 0.013]);
+    assert_eq!(g.peak_jerk(0.2), Some(peak_jerk(&all, 0.2)));
+    assert_eq!(g.peak_jerk(0.013), Some(peak_jerk(&all, 0.013)));
+    let mut j = hillsim::sim::figures::PeakJerk::new(0.05);
+    for x in &all {
+        j.observe(x.out.t, x.out.accel);
+        assert!(
+            j.kept() <= 102,
+            "{} samples kept for 2 w = 100 ms at 1 ms",
+            j.kept()
+        );
+    }
 }

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use hillsim::plant::{Phase, Plant, RearMode, VehicleParams};
-use hillsim::sim::Sample;
+use hillsim::sim::{RunFigures, Sample, Validity};
 use hillsim::testing::TestRecord;
 
 /// `M_k,roll` of the synthetic records [N m].
@@ -28,19 +28,28 @@ pub fn sample(t: f64) -> Sample {
     Sample::offline(out, 3.0)
 }
 
-/// A record of `duration` s sampled every `step` s, each sample shaped by `f`.
-pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> TestRecord {
+/// The peak-jerk windows a synthetic record tracks [s].
+pub const JERK_WINDOWS: [f64; 2] = [0.05, 0.1];
+
+/// Samples of `duration` s every `step` s, each shaped by `f`.
+pub fn samples_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> Vec<Sample> {
     let n = (duration / step).round() as usize;
-    let samples = (0..=n)
+    (0..=n)
         .map(|i| {
             let mut s = sample(i as f64 * step);
             f(&mut s);
             s
         })
-        .collect();
+        .collect()
+}
+
+/// The record of `samples` (a valid simulation, peak jerk over [`JERK_WINDOWS`]).
+pub fn record_of(samples: &[Sample]) -> TestRecord {
+    let figures = RunFigures::of(samples, M_K_ROLL, P0, &JERK_WINDOWS);
     TestRecord {
         runner: "synthetic".into(),
-        samples,
+        validity: Validity::judge(figures.non_finite(), None),
+        figures,
         messages: Vec::new(),
         faults_fired: Vec::new(),
         m_k_roll: M_K_ROLL,
@@ -49,7 +58,17 @@ pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> TestRe
     }
 }
 
+/// A record of `duration` s sampled every `step` s, each sample shaped by `f`.
+pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> TestRecord {
+    record_of(&samples_every(step, duration, f))
+}
+
 /// As [`record_every`], every millisecond.
 pub fn record(duration: f64, f: impl Fn(&mut Sample)) -> TestRecord {
     record_every(1e-3, duration, f)
+}
+
+/// As [`samples_every`], every millisecond.
+pub fn samples(duration: f64, f: impl Fn(&mut Sample)) -> Vec<Sample> {
+    samples_every(1e-3, duration, f)
 }
