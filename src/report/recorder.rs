@@ -3,14 +3,16 @@
 //!
 //! Owns the files of a run's output folder, their names and the order they are written in:
 //! the trace as it goes (buffered, so a run stopped early keeps its rows), the summary and the
-//! plot at the end; the plot's series are the trace's rows. It must not run anything nor
-//! decide which steps become rows: offline, virtual-time and real-time runs all hand it their
-//! rows.
+//! plot at the end; the plot's series are the trace's rows, thinned to at most
+//! [`MAX_PLOT_ROWS`] (every second row dropped each time it fills, the last row always drawn),
+//! so that a long run's memory does not grow with it. It must not run anything nor decide
+//! which steps become rows: offline, virtual-time and real-time runs all hand it their rows.
 
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
 
+use crate::plant::Phase;
 use crate::sim::Sample;
 
 use super::plot::{write_fig4_png, Fig4Series, PlotError, PlotMarks};
@@ -41,11 +43,67 @@ impl RecordError {
     }
 }
 
+/// Most rows the plot keeps: far more than its width in pixels, and some 8 MB.
+pub const MAX_PLOT_ROWS: usize = 200_000;
+
+/// The plot's rows: every `stride`-th row of the trace, at most [`MAX_PLOT_ROWS`].
+#[derive(Debug, Default)]
+struct PlotRows {
+    series: Fig4Series,
+    /// Rows taken so far.
+    seen: u64,
+    /// Keep every this many rows (doubles each time the series fills).
+    stride: u64,
+    /// The last row taken, when the stride left it out.
+    last: Option<(f64, f64, f64, f64, f64, Phase)>,
+}
+
+impl PlotRows {
+    fn push(&mut self, o: &crate::plant::Outputs) {
+        let row = (o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
+        let stride = self.stride.max(1);
+        if self.seen.is_multiple_of(stride) {
+            let s = &mut self.series;
+            s.push(row.0, row.1, row.2, row.3, row.4, row.5);
+            self.last = None;
+            if s.len() >= MAX_PLOT_ROWS {
+                keep_every_other(&mut s.t);
+                keep_every_other(&mut s.mk);
+                keep_every_other(&mut s.mfw);
+                keep_every_other(&mut s.v);
+                keep_every_other(&mut s.x);
+                keep_every_other(&mut s.phase);
+                self.stride = stride * 2;
+            }
+        } else {
+            self.last = Some(row);
+        }
+        self.seen += 1;
+    }
+
+    /// The series, with the last row.
+    fn finish(mut self) -> Fig4Series {
+        if let Some(r) = self.last {
+            self.series.push(r.0, r.1, r.2, r.3, r.4, r.5);
+        }
+        self.series
+    }
+}
+
+/// Keeps the first, third, fifth... entries of `v`.
+fn keep_every_other<T>(v: &mut Vec<T>) {
+    let mut i = 0;
+    v.retain(|_| {
+        i += 1;
+        i % 2 == 1
+    });
+}
+
 /// Records a run into an output folder.
 pub struct Recorder {
     dir: PathBuf,
     trace: TraceWriter<BufWriter<File>>,
-    series: Fig4Series,
+    series: PlotRows,
     error: Option<io::Error>,
 }
 
@@ -62,7 +120,7 @@ impl Recorder {
         Ok(Recorder {
             dir: dir.to_path_buf(),
             trace,
-            series: Fig4Series::default(),
+            series: PlotRows::default(),
             error: None,
         })
     }
@@ -87,10 +145,10 @@ impl Recorder {
         self.dir.join("plot.png")
     }
 
-    /// Takes one row: a line of the trace and a point of the plot.
+    /// Takes one row: a line of the trace and (thinned, see [`MAX_PLOT_ROWS`]) a point of the
+    /// plot.
     pub fn row(&mut self, s: &Sample) {
-        let o = &s.out;
-        self.series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
+        self.series.push(&s.out);
         if self.error.is_none() {
             self.error = self.trace.row(s).err();
         }
@@ -114,7 +172,8 @@ impl Recorder {
             let path = self.dir.join("summary.json");
             write_json(&path, doc).map_err(|source| RecordError::Write { path, source })?;
         }
-        write_fig4_png(&self.dir.join("plot.png"), title, &self.series, marks)?;
+        let series = self.series.finish();
+        write_fig4_png(&self.dir.join("plot.png"), title, &series, marks)?;
         Ok(())
     }
 }
@@ -125,5 +184,35 @@ pub fn plot_title(name: &str, description: &str) -> String {
         name.to_string()
     } else {
         format!("{name}: {description}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::{Plant, VehicleParams};
+
+    #[test]
+    fn the_plot_keeps_a_bounded_number_of_rows_and_the_last() {
+        let mut out = *Plant::new(VehicleParams::default()).unwrap().outputs();
+        let mut rows = PlotRows::default();
+        let n = 5 * MAX_PLOT_ROWS + 7;
+        for i in 0..n {
+            out.t = i as f64;
+            rows.push(&out);
+            assert!(rows.series.len() < MAX_PLOT_ROWS);
+        }
+        let s = rows.finish();
+        assert!(s.len() > MAX_PLOT_ROWS / 4, "{}", s.len());
+        assert_eq!(s.t[0], 0.0);
+        assert_eq!(*s.t.last().unwrap(), (n - 1) as f64);
+        assert!(s.t.windows(2).all(|w| w[1] > w[0]));
+        // Below the bound every row is kept.
+        let mut few = PlotRows::default();
+        for i in 0..1000 {
+            out.t = i as f64;
+            few.push(&out);
+        }
+        assert_eq!(few.finish().t, (0..1000).map(f64::from).collect::<Vec<_>>());
     }
 }
