@@ -185,7 +185,8 @@ async fn soak_monitor(
                 window = LatencyHistogram::new();
                 frames = 0;
                 next = next.plus(every);
-                if next > end {
+                // No sample at the end itself: the node is stopping then.
+                if next >= end {
                     return;
                 }
             }

@@ -6,9 +6,9 @@
 #
 #   scripts/soak.sh [--seconds N] [--every S]
 #
-# Runs N seconds (default 3600). Every S seconds (default 10) the driver prints the late ticks
-# the loop counted and the period error of the plant's 10 ms messages as a monitor node sees
-# them in that window, and this script reads the driver's resident memory (VmRSS of
+# Runs N seconds (default 3600). Every S seconds (default 10, 2 for runs under 600 s) the
+# driver prints the late ticks the loop counted and the period error of the plant's 10 ms
+# messages as a monitor node sees them in that window, and this script reads the driver's resident memory (VmRSS of
 # /proc/<pid>/status). Prints one row per sample, then the verdict:
 #   * memory: after the warm-up (a sixth of the run, at most 300 s) VmRSS stays within 1024 kB
 #     (largest minus smallest sample after the warm-up);
@@ -20,15 +20,16 @@
 set -euo pipefail
 
 secs=3600
-every=10
+every=
 while [[ $# -gt 0 ]]; do
     case "$1" in
     --seconds) secs="$2"; shift 2 ;;
     --every) every="$2"; shift 2 ;;
-    -h | --help) sed -n '2,20p' "$0"; exit 0 ;;
+    -h | --help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "soak.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
 done
+[[ -n "$every" ]] || every=$(( secs >= 600 ? 10 : 2 ))
 for v in "$secs" "$every"; do
     if ! [[ "$v" =~ ^[0-9]+$ && "$v" -ge 1 ]]; then
         echo "soak.sh: --seconds and --every must be whole numbers >= 1, got '$v'" >&2
@@ -56,11 +57,14 @@ echo "== soak: ${secs} s at 1 kHz, a sample every ${every} s"
 
 coproc DRV { exec "$bin" physics --seconds "$secs" --report-every "$every" --cycle 30 --label soak; }
 pid=$DRV_PID
+# Bash forgets DRV when the driver exits: read from a descriptor of our own.
+exec 3<&"${DRV[0]}"
 printf '%8s %10s %10s %12s %8s %14s %14s\n' "t s" "VmRSS kB" ticks "late (all)" "late" "p99 err us" "max err us"
-while IFS= read -r line <&"${DRV[0]}"; do
+while IFS= read -r line <&3; do
     case "$line" in
     SOAK\|*)
-        rss=$(awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status" 2>/dev/null || echo 0)
+        rss=$(awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status" 2>/dev/null || true)
+        [[ -n "$rss" ]] || { echo "$line: the driver had exited, no VmRSS" >>"$out/notes.txt"; continue; }
         IFS='|' read -r _ t ticks late wlate frames p99 max <<<"$line"
         echo "$t $rss $ticks $late $wlate $frames $p99 $max" >>"$out/samples.txt"
         printf '%8s %10s %10s %12s %8s %14s %14s\n' "$t" "$rss" "$ticks" "$late" "$wlate" "$p99" "$max"
