@@ -10,6 +10,7 @@
 //! | 0 | success (every assertion passed, every file written) |
 //! | 1 | the run finished but failed: an assertion failed, a frame could not be decoded, an output file could not be written, the bus or a thread failed |
 //! | 2 | refused before anything ran: bad arguments, a DBC, binding, vehicle or scenario file refused (with `file:line:col`), a scenario the chosen runner cannot run, no SocketCAN |
+//! | 3 | the simulation itself is not valid: an output not a finite number, or the energy ledger off by more than 0.1 % (`sim` and `test`; the files are still written) |
 //! | 130 | `demo` or `test` stopped by Ctrl-C or SIGTERM; everything up to then was written (for `run` and `ecu`, a signal is the normal stop: 0) |
 
 use std::fmt;
@@ -27,6 +28,9 @@ pub const SUCCESS: u8 = 0;
 pub const FAILED: u8 = 1;
 /// Exit code: refused before anything ran (the user's input must be corrected).
 pub const REFUSED: u8 = 2;
+/// Exit code: the simulation itself is not valid (non-finite state, or the energy ledger off
+/// by more than 0.1 %): its figures cannot be trusted, whatever the verdicts say.
+pub const INVALID: u8 = 3;
 /// Exit code: stopped by SIGINT or SIGTERM (128 + 2, the shell's code for Ctrl-C); what ran
 /// was written.
 pub const INTERRUPTED: u8 = 130;
@@ -35,7 +39,8 @@ pub const INTERRUPTED: u8 = 130;
 pub const HELP: &str = "Exit codes: 0 success; 1 the run finished but failed (an assertion, a \
 frame that does not decode, an output file that cannot be written, the bus); 2 refused before \
 anything ran (bad arguments, or a DBC, binding, vehicle or scenario file refused at \
-file:line:col); 130 demo or test stopped by Ctrl-C or SIGTERM (what ran is written; for run \
+file:line:col); 3 the simulation itself is not valid (an output not finite, or the energy \
+ledger off by more than 0.1 %); 130 demo or test stopped by Ctrl-C or SIGTERM (what ran is written; for run \
 and ecu a signal is the normal stop, 0).";
 
 /// How a subcommand that ran to its end came out (an error that stopped it is an `Err`).
@@ -47,6 +52,8 @@ pub enum Outcome {
     Failed,
     /// Something was refused; what has been reported.
     Refused,
+    /// The simulation was not valid; what and where has been reported.
+    Invalid,
     /// A signal stopped it; what ran has been written.
     Interrupted,
 }
@@ -58,6 +65,7 @@ impl Outcome {
             Outcome::Success => SUCCESS,
             Outcome::Failed => FAILED,
             Outcome::Refused => REFUSED,
+            Outcome::Invalid => INVALID,
             Outcome::Interrupted => INTERRUPTED,
         }
     }

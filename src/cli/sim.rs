@@ -3,7 +3,9 @@
 //!
 //! Owns the command's arguments and exit codes: 0 on success, 2 for a bad scenario or vehicle
 //! (with file and line) or one that needs a bus (faults, an ECU outside hillsim), 1 when an
-//! output file cannot be written. It must not simulate nor write files itself: `hillsim::sim`
+//! output file cannot be written, 3 when the simulation itself is not valid (a non-finite
+//! output, or the energy ledger off by more than 0.1 %; the files are still written). It must
+//! not simulate nor write files itself: `hillsim::sim`
 //! runs, `hillsim::report::recorder` writes.
 
 use std::path::{Path, PathBuf};
@@ -73,5 +75,9 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Outcome> {
         summary_path.display(),
         plot_path.display()
     );
+    if let Some(why) = result.summary.validity.problem() {
+        eprintln!("error: {}: {why}", args.scenario.display());
+        return Ok(Outcome::Invalid);
+    }
     Ok(Outcome::Success)
 }

@@ -131,6 +131,7 @@ pub fn run(args: &TestArgs) -> anyhow::Result<Outcome> {
         BatchOutcome::Passed => Outcome::Success,
         BatchOutcome::Failed => Outcome::Failed,
         BatchOutcome::Refused => Outcome::Refused,
+        BatchOutcome::Invalid => Outcome::Invalid,
         BatchOutcome::Interrupted => Outcome::Interrupted,
     })
 }

@@ -6,9 +6,10 @@
 //! scenarios of one name refuse the batch: exit 2); each is run, judged and reported (a line
 //! per assertion, and under the output folder, through `super::recorder`, a trace and a plot
 //! with the limits drawn in); the JUnit and JSON reports at the end; the [`BatchOutcome`]:
-//! passed when all pass, failed when any assertion fails or a report cannot be written. It must
-//! not run or judge a scenario itself: a `TestRunner` (offline, virtual time, a bus) runs,
-//! `crate::testing` judges; nor choose exit codes: the binary maps the outcome to one.
+//! passed when all pass, failed when any assertion fails or a report cannot be written,
+//! invalid when a scenario's simulation itself was not valid. It must not run or judge a
+//! scenario itself: a `TestRunner` (offline, virtual time, a bus) runs, `crate::testing`
+//! judges; nor choose exit codes: the binary maps the outcome to one.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -32,6 +33,10 @@ pub enum BatchOutcome {
     /// A scenario was refused before anything ran (bad file, or not runnable by this runner),
     /// or could not be run.
     Refused,
+    /// A scenario's simulation itself was not valid (an output not a finite number, or the
+    /// energy ledger off by more than 0.1 %, `crate::sim::ENERGY_RESIDUAL_LIMIT`): its figures
+    /// cannot be trusted, whatever the verdicts say.
+    Invalid,
     /// Ctrl-C or SIGTERM stopped a scenario; it was judged on what it recorded, the scenarios
     /// after it were not run, and the reports were written.
     Interrupted,
@@ -168,6 +173,8 @@ pub fn run_batch(
     }
     if crate::node::interrupted() {
         BatchOutcome::Interrupted
+    } else if results.iter().any(|r| !r.validity.valid) {
+        BatchOutcome::Invalid
     } else if write_failed || results.iter().any(|r| !r.passed) {
         BatchOutcome::Failed
     } else {

@@ -605,7 +605,8 @@ to_s = 1.5
 "#,
     );
     let s = parse_test_scenario(&text, Path::new("fault.toml")).unwrap();
-    let record = record_virtual(&s, |_| {}).unwrap();
+    let mut ticks_flagged = 0;
+    let record = record_virtual(&s, |x| ticks_flagged += usize::from(x.brake_timeout)).unwrap();
     let f = &record.faults_fired[0];
     assert_eq!(
         (f.count, f.first_s, f.last_s),
@@ -618,6 +619,5 @@ to_s = 1.5
         .find(|m| m.name == "BrakePressure")
         .unwrap();
     assert_eq!(brake.frames, 300, "the bus monitor sees the ECU's frames");
-    let ticks_flagged = record.samples.iter().filter(|s| s.brake_timeout).count();
     assert_eq!(ticks_flagged, 479);
 }
