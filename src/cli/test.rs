@@ -15,6 +15,7 @@ use hillsim::config::{DriveInput, EcuSpec, Scenario};
 use hillsim::report::batch::run_batch;
 use hillsim::sim::Sample;
 use hillsim::testing::bus_runner::record_bus;
+use hillsim::testing::record_of::bench_refusal;
 use hillsim::testing::virtual_runner::record_virtual;
 use hillsim::testing::{OfflineRunner, TestRecord, TestRunner};
 
@@ -79,6 +80,7 @@ impl TestRunner for VirtualRunner {
                 )),
                 _ => None,
             })
+            .or_else(|| bench_refusal(s))
     }
 
     fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {
@@ -91,7 +93,9 @@ struct BusRunner(String);
 
 impl TestRunner for BusRunner {
     fn refuses(&self, s: &Scenario) -> Option<String> {
-        fuel_refusal(s).or_else(|| pressure_table_refusal(s))
+        fuel_refusal(s)
+            .or_else(|| pressure_table_refusal(s))
+            .or_else(|| bench_refusal(s))
     }
 
     fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, String> {

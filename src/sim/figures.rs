@@ -142,14 +142,22 @@ fn area_at(samples: &[Sample], area: &[f64], t: f64) -> f64 {
     area[k - 1] + 0.5 * (s0.accel + a_t) * (t - s0.t)
 }
 
-/// When the wheel torque first reached `M_k,roll`, and the first time at or after it that the
-/// brake pressure was at or below `p0`.
+/// When the wheel torque first reached `M_k,roll`, when the brake was released relative to
+/// that, and whether it was applied again afterwards.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrakeRelease {
     /// First time `M_k >= M_k,roll` [s].
     pub torque_sufficient_s: Option<f64>,
-    /// First time at or after it with `p <= p0` [s].
+    /// A release before that: the first time the pressure fell to `p0` or below after having
+    /// been above it, while `M_k < M_k,roll` (the paper's law, SPEC P10), with `M_k` then
+    /// [s, N m]. The samples before the brake was first applied (a plant waiting for its first
+    /// brake frame reports 0 bar) are no release.
+    pub early: Option<(f64, f64)>,
+    /// First time at or after `torque_sufficient_s` with `p <= p0` [s].
     pub released_s: Option<f64>,
+    /// First time after `released_s` that the pressure rose above `p0` again, and that
+    /// pressure [s, bar]: the brake was not released for good.
+    pub reapplied: Option<(f64, f64)>,
     /// Pressure at the last sample [bar].
     pub final_pressure_bar: f64,
 }
@@ -158,15 +166,33 @@ pub struct BrakeRelease {
 /// `m_k_roll` [N m] and brake threshold `p0_bar` [bar].
 pub fn brake_release(s: &[Sample], m_k_roll: f64, p0_bar: f64) -> BrakeRelease {
     let start = s.iter().position(|x| x.out.m_k >= m_k_roll);
+    let before = &s[..start.unwrap_or(s.len())];
+    let early = before
+        .iter()
+        .position(|x| x.pressure_bar > p0_bar)
+        .and_then(|applied| {
+            before[applied..]
+                .iter()
+                .find(|x| x.pressure_bar <= p0_bar)
+                .map(|x| (x.out.t, x.out.m_k))
+        });
     let released = start.and_then(|i| {
         s[i..]
             .iter()
-            .find(|x| x.pressure_bar <= p0_bar)
-            .map(|x| x.out.t)
+            .position(|x| x.pressure_bar <= p0_bar)
+            .map(|k| i + k)
+    });
+    let reapplied = released.and_then(|i| {
+        s[i..]
+            .iter()
+            .find(|x| x.pressure_bar > p0_bar)
+            .map(|x| (x.out.t, x.pressure_bar))
     });
     BrakeRelease {
         torque_sufficient_s: start.map(|i| s[i].out.t),
-        released_s: released,
+        early,
+        released_s: released.map(|i| s[i].out.t),
+        reapplied,
         final_pressure_bar: s.last().map_or(f64::NAN, |x| x.pressure_bar),
     }
 }

@@ -17,9 +17,11 @@ use crate::bus::{CanRx, SocketCanBus, SocketCanConfig};
 use crate::config::{EcuSpec, Scenario, DEFAULT_STARTUP_S};
 use crate::plant::Plant;
 use crate::sim::Sample;
-use crate::testing::record::TestRecord;
+use crate::testing::record::{StartWait, TestRecord};
 
-use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
+use super::record_of::{
+    builtin_brake_of, engine_of, message_timings, observe_wait, snapshot_sample, Arrivals,
+};
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
 use crate::node::faults::FaultInjector;
@@ -142,7 +144,10 @@ pub fn record_bus(
     }
     let (_outcome, arrivals, firings) = result?;
     let mut samples = Vec::new();
+    let mut start_wait = StartWait::default();
+    let mut ticks = 0;
     for s in snap_rx.try_iter() {
+        observe_wait(&mut start_wait, &mut ticks, &s, ts.dt_s);
         let sample = snapshot_sample(&s);
         samples.push(sample);
         row(&sample);
@@ -156,5 +161,6 @@ pub fn record_bus(
         m_k_roll: plant.m_k_roll(),
         p0_bar: ts.vehicle.p0_bar,
         e_m: plant.e(),
+        start_wait,
     })
 }

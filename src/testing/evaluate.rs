@@ -216,67 +216,44 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                 ),
             ),
         },
-        Check::BrakeReleasedWithin { limit_s } => {
-            let b = figures::brake_release(s, r.m_k_roll, r.p0_bar);
-            let roll = r.m_k_roll;
-            let p0 = r.p0_bar;
-            match (b.torque_sufficient_s, b.released_s) {
-                (None, _) => verdict(
-                    a,
-                    Some(*limit_s),
-                    None,
-                    "s",
-                    false,
-                    format!(
-                        "the wheel torque never reached M_k,roll = {roll:.0} N m, so the \
-                         release cannot be judged; limit {limit_s:.3} s"
-                    ),
-                ),
-                (Some(t0), None) => verdict(
-                    a,
-                    Some(*limit_s),
-                    None,
-                    "s",
-                    false,
-                    format!(
-                        "M_k reached M_k,roll = {roll:.0} N m at t = {t0:.3} s but the brake \
-                         pressure never fell to p0 = {p0:.2} bar (still {:.2} bar at the end); \
-                         limit {limit_s:.3} s",
-                        b.final_pressure_bar
-                    ),
-                ),
-                (Some(t0), Some(t1)) => {
-                    let d = t1 - t0;
-                    let passed = d <= *limit_s;
-                    let op = if passed { "<=" } else { ">" };
-                    let msg = format!(
-                        "measured {d:.3} s {op} limit {limit_s:.3} s (M_k >= M_k,roll = \
-                         {roll:.0} N m at t = {t0:.3} s, p <= p0 = {p0:.2} bar at t = {t1:.3} s)"
-                    );
-                    verdict(a, Some(*limit_s), Some(d), "s", passed, msg)
-                }
-            }
-        }
+        Check::BrakeReleasedWithin { limit_s } => brake_released(a, r, *limit_s),
         Check::NoInputTimeout { input } => {
             let (time, first) = figures::timeout_time(s, *input);
             let what = input_words(*input);
-            let (passed, msg) = match first {
-                None => (
+            let waited = r.start_wait.timeout_s(*input);
+            let total = time + waited;
+            let (passed, msg) = match (first, waited > 0.0) {
+                (None, false) => (
                     true,
                     format!("measured 0.000 s of {what} timeout <= limit 0 s"),
                 ),
-                Some(t) => (
+                (_, true) => (
+                    false,
+                    format!(
+                        "{what} timeout up for {waited:.3} s before the plant's first step \
+                         ({}), {time:.3} s after it: measured {total:.3} s; limit: never",
+                        late_start(r)
+                    ),
+                ),
+                (Some(t), false) => (
                     false,
                     format!(
                         "{what} timeout raised at t = {t:.3} s, up for {time:.3} s; limit: never"
                     ),
                 ),
             };
-            verdict(a, Some(0.0), Some(time), "s", passed, msg)
+            verdict(a, Some(0.0), Some(total), "s", passed, msg)
         }
         Check::ExpectInputTimeout { input, by_s } => {
             let (_, first) = figures::timeout_time(s, *input);
             let what = input_words(*input);
+            let when = |t: f64| {
+                if r.start_wait.timeout_s(*input) > 0.0 {
+                    format!("raised before the plant's first step ({})", late_start(r))
+                } else {
+                    format!("raised at t = {t:.3} s")
+                }
+            };
             match (first, by_s) {
                 (None, _) => verdict(
                     a,
@@ -290,8 +267,8 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                     let passed = t <= *by;
                     let op = if passed { "<=" } else { ">" };
                     let msg = format!(
-                        "{what} timeout raised at t = {t:.3} s: measured {t:.3} s {op} limit \
-                         {by:.3} s"
+                        "{what} timeout {}: measured {t:.3} s {op} limit {by:.3} s",
+                        when(t)
                     );
                     verdict(a, Some(*by), Some(t), "s", passed, msg)
                 }
@@ -301,7 +278,7 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
                     Some(t),
                     "s",
                     true,
-                    format!("{what} timeout raised at t = {t:.3} s, as expected"),
+                    format!("{what} timeout {}, as expected", when(t)),
                 ),
             }
         }
@@ -310,6 +287,75 @@ fn check(a: &Assertion, r: &TestRecord) -> Verdict {
             tolerance_pct,
         } => cycle_time(a, r, message, *tolerance_pct),
     }
+}
+
+/// `brake_released_within_s`: released neither before `M_k,roll` (SPEC P10) nor more than
+/// `limit_s` after it, and not applied again.
+fn brake_released(a: &Assertion, r: &TestRecord, limit_s: f64) -> Verdict {
+    let b = figures::brake_release(&r.samples, r.m_k_roll, r.p0_bar);
+    let roll = r.m_k_roll;
+    let p0 = r.p0_bar;
+    let fail =
+        |measured: Option<f64>, msg: String| verdict(a, Some(limit_s), measured, "s", false, msg);
+    match (b.torque_sufficient_s, b.early, b.released_s, b.reapplied) {
+        (t0, Some((t1, m_k)), _, _) => {
+            let when = match t0 {
+                Some(t0) => format!("M_k reached it at t = {t0:.3} s, {:.3} s later", t0 - t1),
+                None => "M_k never reached it".to_string(),
+            };
+            fail(
+                t0.map(|t0| t1 - t0),
+                format!(
+                    "released too early: p <= p0 = {p0:.2} bar at t = {t1:.3} s with M_k = \
+                 {m_k:.0} N m, below M_k,roll = {roll:.0} N m ({when}); the brake must hold \
+                 until M_k >= M_k,roll, then release within {limit_s:.3} s"
+                ),
+            )
+        }
+        (None, None, _, _) => fail(
+            None,
+            format!(
+                "the wheel torque never reached M_k,roll = {roll:.0} N m, so the release cannot \
+                 be judged; limit {limit_s:.3} s"
+            ),
+        ),
+        (Some(t0), None, None, _) => fail(
+            None,
+            format!(
+                "M_k reached M_k,roll = {roll:.0} N m at t = {t0:.3} s but the brake pressure \
+                 never fell to p0 = {p0:.2} bar (still {:.2} bar at the end); limit {limit_s:.3} s",
+                b.final_pressure_bar
+            ),
+        ),
+        (Some(t0), None, Some(t1), Some((t2, p))) => fail(
+            Some(t1 - t0),
+            format!(
+                "released at t = {t1:.3} s ({:.3} s after M_k >= M_k,roll = {roll:.0} N m at t = \
+                 {t0:.3} s) but applied again at t = {t2:.3} s ({p:.2} bar > p0 = {p0:.2} bar): \
+                 not released for good; limit {limit_s:.3} s",
+                t1 - t0
+            ),
+        ),
+        (Some(t0), None, Some(t1), None) => {
+            let d = t1 - t0;
+            let passed = d <= limit_s;
+            let op = if passed { "<=" } else { ">" };
+            let msg = format!(
+                "measured {d:.3} s {op} limit {limit_s:.3} s (M_k >= M_k,roll = {roll:.0} N m at \
+                 t = {t0:.3} s, p <= p0 = {p0:.2} bar at t = {t1:.3} s, not before)"
+            );
+            verdict(a, Some(limit_s), Some(d), "s", passed, msg)
+        }
+    }
+}
+
+/// The plant's wait for its first brake frame, in words.
+fn late_start(r: &TestRecord) -> String {
+    format!(
+        "it stood at t = 0 for {:.3} s waiting for the first BrakePressure frame: the ECU under \
+         test started late",
+        r.start_wait.waited_s
+    )
 }
 
 fn input_words(i: InputSel) -> &'static str {

@@ -16,5 +16,5 @@ pub mod virtual_runner;
 
 pub use evaluate::{evaluate, judge, ScenarioResult, Verdict};
 pub use offline::{record_offline, OfflineRunner};
-pub use record::{MessageTiming, PeriodStats, TestRecord};
+pub use record::{MessageTiming, PeriodStats, StartWait, TestRecord};
 pub use runner::TestRunner;

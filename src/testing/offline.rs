@@ -73,6 +73,7 @@ pub fn record_offline(
         m_k_roll: plant.m_k_roll(),
         p0_bar: s.vehicle.p0_bar,
         e_m: plant.e(),
+        start_wait: Default::default(),
     })
 }
 

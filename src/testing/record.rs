@@ -1,6 +1,7 @@
 //! The record of one executed test scenario: what the verdicts are computed from.
 //!
-//! Owns [`TestRecord`] and the bus timing in it ([`MessageTiming`], [`PeriodStats`]), the one
+//! Owns [`TestRecord`], the bus timing in it ([`MessageTiming`], [`PeriodStats`]) and the
+//! plant's wait for its first brake frame ([`StartWait`]), the one
 //! data contract between whoever executes a test scenario (the offline path in
 //! `super::offline`, the virtual-time and bus runners) and the verdict layer. Its samples are
 //! `crate::sim::Sample`s and its fault account `crate::sim::FaultFiring`s. It must not run
@@ -8,7 +9,7 @@
 
 use serde::Serialize;
 
-use crate::config::MessageDirection;
+use crate::config::{InputSel, MessageDirection};
 use crate::sim::{FaultFiring, Sample};
 
 /// Statistics of the measured periods of one message [s].
@@ -87,6 +88,30 @@ impl MessageTiming {
     }
 }
 
+/// The plant's wait at `t = 0` for its first BrakePressure frame before its first step: it
+/// stands braked until the brake ECU has spoken (SPEC section 1), its time standing still, so
+/// its samples cannot show how long (an ECU under test that starts late). Zero offline.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StartWait {
+    /// Bus time before the plant's first step [s].
+    pub waited_s: f64,
+    /// Of that, the time the EngineTorque input's timeout flag was up [s].
+    pub torque_timeout_s: f64,
+    /// Of that, the time the BrakePressure input's timeout flag was up [s].
+    pub brake_timeout_s: f64,
+}
+
+impl StartWait {
+    /// Time the selected flag(s) were up during the wait [s].
+    pub fn timeout_s(&self, input: InputSel) -> f64 {
+        match input {
+            InputSel::Torque => self.torque_timeout_s,
+            InputSel::Brake => self.brake_timeout_s,
+            InputSel::Any => self.torque_timeout_s.max(self.brake_timeout_s),
+        }
+    }
+}
+
 /// Everything a runner hands to the verdict layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TestRecord {
@@ -104,4 +129,6 @@ pub struct TestRecord {
     pub p0_bar: f64,
     /// Static rear tyre deformation `e` [m] (SPEC 10, item 1).
     pub e_m: f64,
+    /// How long the plant waited for its first brake frame (zero offline).
+    pub start_wait: StartWait,
 }

@@ -2,18 +2,63 @@
 //! the same way: the run's sample of a published snapshot, and message timings from the
 //! arrival times seen on the bus.
 //!
-//! Owns those conversions, and the ECUs a test scenario's stimulus and built-in law become.
-//! It must not run anything.
+//! Owns those conversions, the ECUs a test scenario's stimulus and built-in law become, and
+//! what every bus runner refuses against the bench's DBC before anything runs
+//! ([`bench_refusal`]). It must not run anything.
 
 use std::collections::BTreeMap;
 
-use crate::config::{DriveInput, EcuSpec, MessageDirection, Scenario};
+use crate::config::{Check, DriveInput, EcuSpec, MessageDirection, Scenario};
 use crate::ecu::{BrakeEcu, EngineEcu};
 use crate::sim::Sample;
-use crate::testing::record::MessageTiming;
+use crate::testing::record::{MessageTiming, StartWait};
 
 use crate::node::bench::Bench;
 use crate::node::core::OutputSnapshot;
+use crate::node::faults::FaultInjector;
+
+/// Why a bus runner cannot judge `ts` with the bench's DBC, found before anything runs: a
+/// fault naming a message or signal the DBC lacks, a `cycle_time` assertion on a message the
+/// DBC lacks, on an extended-ID message (the monitor times standard IDs only) or on one
+/// without a cycle time (not periodic: there is no period to judge). `None` when it can.
+pub fn bench_refusal(ts: &Scenario) -> Option<String> {
+    let bench = Bench::builtin(ts.vehicle.clone());
+    let place = ts.path.display();
+    let mut why = Vec::new();
+    if let Err(e) = FaultInjector::new(&bench.db, &ts.faults, ts.seed) {
+        why.push(format!("{place}: {e}"));
+    }
+    for a in &ts.assertions {
+        let Check::CycleTime { message, .. } = &a.check else {
+            continue;
+        };
+        let at = format!("{place}:{}: assertion `{}`", a.location.line, a.name);
+        match bench.db.message_by_name(message) {
+            None => {
+                let known: Vec<&str> = bench
+                    .db
+                    .messages
+                    .iter()
+                    .filter(|m| !m.id.extended && m.cycle_time_ms.is_some_and(|c| c > 0))
+                    .map(|m| m.name.as_str())
+                    .collect();
+                why.push(format!(
+                    "{at}: the DBC has no message {message}; its periodic messages: {}",
+                    known.join(", ")
+                ));
+            }
+            Some(m) if m.id.extended => why.push(format!(
+                "{at}: {message} has an extended identifier, which the bus monitor does not time"
+            )),
+            Some(m) if m.cycle_time_ms.unwrap_or(0) == 0 => why.push(format!(
+                "{at}: {message} has no cycle time in the DBC (GenMsgCycleTime 0 or unset): it \
+                 is not periodic, so it has no period to judge"
+            )),
+            Some(_) => {}
+        }
+    }
+    (!why.is_empty()).then(|| why.join("\n"))
+}
 
 /// The run's sample of a published snapshot.
 pub fn snapshot_sample(s: &OutputSnapshot) -> Sample {
@@ -22,6 +67,26 @@ pub fn snapshot_sample(s: &OutputSnapshot) -> Sample {
         pressure_bar: s.brake_pressure_bar,
         torque_timeout: s.timeouts.torque,
         brake_timeout: s.timeouts.brake,
+    }
+}
+
+/// Adds snapshot `s` of a run stepped every `dt` s to the plant's wait for its first brake
+/// frame, if it was taken before the plant's first step; `last_ticks` is the tick count of
+/// the snapshot before it (0 at first), so that a snapshot standing for several ticks counts
+/// them all.
+pub fn observe_wait(w: &mut StartWait, last_ticks: &mut u64, s: &OutputSnapshot, dt: f64) {
+    let ticks = s.ticks.saturating_sub(*last_ticks);
+    *last_ticks = s.ticks;
+    if s.sim_time_s != 0.0 {
+        return;
+    }
+    let span = ticks as f64 * dt;
+    w.waited_s += span;
+    if s.timeouts.torque {
+        w.torque_timeout_s += span;
+    }
+    if s.timeouts.brake {
+        w.brake_timeout_s += span;
     }
 }
 

@@ -11,9 +11,11 @@ use crate::config::Scenario;
 use crate::ecu::EcuNode;
 use crate::plant::Plant;
 use crate::sim::Sample;
-use crate::testing::record::TestRecord;
+use crate::testing::record::{StartWait, TestRecord};
 
-use super::record_of::{builtin_brake_of, engine_of, message_timings, snapshot_sample, Arrivals};
+use super::record_of::{
+    builtin_brake_of, engine_of, message_timings, observe_wait, snapshot_sample, Arrivals,
+};
 use crate::node::bench::Bench;
 use crate::node::faults::FaultInjector;
 use crate::node::lockstep::{run_lockstep, LockstepConfig};
@@ -39,7 +41,10 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
     };
     let mut samples = Vec::with_capacity((ts.duration_s / ts.dt_s) as usize + 1);
     let mut arrivals = Arrivals::new();
+    let mut start_wait = StartWait::default();
+    let mut ticks = 0;
     run_lockstep(&bench, &mut ecus, cfg, &mut injector, None, |v| {
+        observe_wait(&mut start_wait, &mut ticks, v.snapshot, ts.dt_s);
         let sample = snapshot_sample(v.snapshot);
         samples.push(sample);
         row(&sample);
@@ -60,5 +65,6 @@ pub fn record_virtual(ts: &Scenario, mut row: impl FnMut(&Sample)) -> Result<Tes
         m_k_roll: plant.m_k_roll(),
         p0_bar: ts.vehicle.p0_bar,
         e_m: plant.e(),
+        start_wait,
     })
 }

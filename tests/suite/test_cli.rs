@@ -190,3 +190,93 @@ limit = 12.0
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("pressure table"), "{err}");
 }
+
+/// A test scenario (safe law, torque ramp) with `extra` appended, written into `dir`.
+fn write_scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "name = \"{name}\"\nduration_s = 2.0\n[torque]\nkind = \"transmission\"\npoints = \
+         [[0.0, 0.0], [10.0, 260.0]]\n[ecu]\nkind = \"builtin\"\nlaw = \"safe\"\n{extra}"
+    );
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_measurement_that_cannot_happen_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write_scenario(
+        dir.path(),
+        "good",
+        "[[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    let no_message = write_scenario(
+        dir.path(),
+        "no-message",
+        "[[assert]]\nkind = \"cycle_time\"\nmessage = \"BodyMotoin\"\ntolerance_pct = 5\n",
+    );
+    let event = write_scenario(
+        dir.path(),
+        "event",
+        "[[assert]]\nkind = \"cycle_time\"\nmessage = \"PlantCommand\"\ntolerance_pct = 5\n",
+    );
+    let fault = write_scenario(
+        dir.path(),
+        "fault",
+        "[[fault]]\nkind = \"freeze\"\nmessage = \"BrakePressure\"\nsignal = \"RearBrakePresure\"\n\
+         value = 3.0\nfrom_s = 1.0\n\
+         [[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    let out = hillsim()
+        .arg("test")
+        .args([&good, &no_message, &event, &fault])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stderr}");
+    assert_eq!(out.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(stdout.is_empty(), "nothing may run: {stdout}");
+    for (file, words) in [
+        (&no_message, "no-message.toml:10: assertion `cycle_time[BodyMotoin]`: the DBC has no message BodyMotoin; its periodic messages: "),
+        (&event, "event.toml:10: assertion `cycle_time[PlantCommand]`: PlantCommand has no cycle time in the DBC"),
+        (&fault, "fault.toml: fault 0: the DBC has no signal BrakePressure.RearBrakePresure"),
+    ] {
+        assert!(stderr.contains(words), "{} not refused with `{words}`:\n{stderr}", file.display());
+    }
+    assert!(
+        stderr.contains("BodyMotion"),
+        "the refusal lists the messages: {stderr}"
+    );
+}
+
+#[test]
+fn an_ecu_that_starts_late_is_reported_with_its_wait() {
+    let dir = tempfile::tempdir().unwrap();
+    // The first BrakePressure frame passes at 0.7 s: the plant stands at t = 0 until then.
+    let late = write_scenario(
+        dir.path(),
+        "late",
+        "[[fault]]\nkind = \"silence\"\nmessage = \"BrakePressure\"\nfrom_s = 0.0\nto_s = 0.7\n\
+         [[assert]]\nkind = \"no_input_timeout\"\ninput = \"brake\"\n\
+         [[assert]]\nkind = \"expect_input_timeout\"\ninput = \"brake\"\n",
+    );
+    let out = hillsim().arg("test").arg(&late).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{stdout}");
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(!stdout.contains("up for 0.000 s"), "{stdout}");
+    // 0.7 s of waiting; the flag is up once three BrakePressure cycles (30 ms) have passed.
+    assert!(
+        stdout.contains(
+            "FAIL no_input_timeout: BrakePressure input timeout up for 0.669 s before the \
+             plant's first step (it stood at t = 0 for 0.700 s waiting for the first \
+             BrakePressure frame: the ECU under test started late)"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("PASS expect_input_timeout: BrakePressure input timeout raised before"),
+        "{stdout}"
+    );
+}

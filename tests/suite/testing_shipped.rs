@@ -54,6 +54,15 @@ fn paper_slow_ramp_passes_without_roll_back() {
     assert_eq!(verdict(&r, "max_rollback_m").measured, Some(0.0));
     let t = verdict(&r, "max_time_to_move_off_s").measured.unwrap();
     assert!((10.0..11.0).contains(&t), "moves off at {t} s");
+    // The paper's law releases at x = e, before M_k reaches M_k,roll (SPEC P10).
+    let v = verdict(&r, "released_before_M_k_roll_P10");
+    assert!(v.expect_failure && v.passed, "{}", v.line());
+    assert!(v.message.starts_with("released too early"), "{}", v.message);
+    let early = v.measured.unwrap();
+    assert!(
+        (-0.3..-0.1).contains(&early),
+        "released {early} s before M_k,roll"
+    );
 }
 
 #[test]

@@ -188,12 +188,55 @@ fn brake_released_within_s() {
     assert!((v.measured.unwrap() - 0.3).abs() < 1.5e-3, "{v:?}");
     assert!(v.message.contains("at t = 2.000 s"), "{}", v.message);
     fails("kind = \"brake_released_within_s\"\nlimit = 0.2", &r);
-    // Released before the torque sufficed (the paper's law): 0.
-    let v = passes(
-        "kind = \"brake_released_within_s\"\nlimit = 0",
+    // Released before the torque sufficed (the paper's law, SPEC P10): however generous the
+    // limit, an early release fails, and the measured figure is how much too early.
+    let v = fails(
+        "kind = \"brake_released_within_s\"\nlimit = 10",
         &releasing(Some(1.0)),
     );
-    assert_eq!(v.measured, Some(0.0));
+    assert!((v.measured.unwrap() + 1.0).abs() < 1.5e-3, "{v:?}");
+    assert!(v.message.starts_with("released too early"), "{}", v.message);
+    assert!(
+        v.message.contains("t = 1.000 s with M_k = 4050 N m"),
+        "{}",
+        v.message
+    );
+    // Released early and the torque never gets there at all.
+    let early_weak = record(5.0, |s| {
+        s.out.m_k = 4000.0;
+        s.pressure_bar = if s.out.t >= 1.0 { 0.0 } else { 3.0 };
+    });
+    let v = fails("kind = \"brake_released_within_s\"\nlimit = 1", &early_weak);
+    assert!(v.message.contains("M_k never reached it"), "{}", v.message);
+    // Before the brake is first applied (a plant waiting for its first brake frame reports
+    // 0 bar) nothing is released: only a fall after an application counts.
+    let late_hold = record(5.0, |s| {
+        s.out.m_k = M_K_ROLL * s.out.t / 2.0;
+        s.pressure_bar = if s.out.t < 0.2 || s.out.t >= 2.3 {
+            0.0
+        } else {
+            3.0
+        };
+    });
+    passes(
+        "kind = \"brake_released_within_s\"\nlimit = 0.5",
+        &late_hold,
+    );
+    // Released in time, then applied again: not released for good.
+    let pumping = record(5.0, |s| {
+        s.out.m_k = M_K_ROLL * s.out.t / 2.0;
+        s.pressure_bar = if (2.3..3.0).contains(&s.out.t) {
+            0.0
+        } else {
+            3.0
+        };
+    });
+    let v = fails("kind = \"brake_released_within_s\"\nlimit = 0.5", &pumping);
+    assert!(
+        v.message.contains("applied again at t = 3.000 s"),
+        "{}",
+        v.message
+    );
     // Never released.
     let v = fails(
         "kind = \"brake_released_within_s\"\nlimit = 1",

@@ -46,6 +46,7 @@ pub fn record_every(step: f64, duration: f64, f: impl Fn(&mut Sample)) -> TestRe
         m_k_roll: M_K_ROLL,
         p0_bar: P0,
         e_m: 0.00809,
+        start_wait: Default::default(),
     }
 }
 
