@@ -1,9 +1,14 @@
 //! The paper's Fig. 4 as a PNG picture of a run (`plot.png` of a run's output folder).
 //!
 //! Owns the rendering of a sampled trace into a picture: M_k and M_fw [N m] on the left axis,
-//! v [m/s] and x [m] on the right axis against t [s], the phases (SPEC section 6) as shaded
-//! background bands, optional horizontal and vertical marks (assertion limits), a legend and
-//! the title. It must not run the plant, read scenarios or decide anything about the run: it
+//! v and x on the right axis against t [s] (a scaled quantity is labelled with its unit, e.g.
+//! `v [0.1 m/s]`), the phases (SPEC section 6) as shaded background bands, optional
+//! horizontal and vertical marks (assertion limits), a legend and the title; below it two
+//! panels: x in mm over the hold and elastic phases (the tyre deformation before the body
+//! moves, millimetres that the main panel's metre axis cannot show), and the brake pressure
+//! over the whole run; in all three, markers where the brake is released (`M_tb` falls to 0)
+//! and where the plant first raises P8 (creep law out of range) and P9 (drive-wheel adhesion
+//! exceeded). It must not run the plant, read scenarios or decide anything about the run: it
 //! draws exactly the samples it is handed and skips the ones that are not finite.
 //!
 //! Drawing is done by `plotters` (bitmap backend: coordinates, clipping, lines, bands) rather
@@ -29,7 +34,11 @@ use crate::plant::Phase;
 /// Width of the picture [px].
 pub const WIDTH: u32 = 1200;
 /// Height of the picture [px].
-pub const HEIGHT: u32 = 700;
+pub const HEIGHT: u32 = 1130;
+/// Height of the main (Fig. 4) panel [px], from the top.
+pub const MAIN_HEIGHT: u32 = 640;
+/// Height of each lower panel (x in mm below the main panel, then brake pressure) [px].
+pub const PANEL_HEIGHT: u32 = 200;
 /// Environment variable naming the TrueType/OpenType font file for the plot's text; the value
 /// `none` turns text off.
 pub const FONT_ENV: &str = "HILLSIM_PLOT_FONT";
@@ -44,6 +53,14 @@ pub const V_COLOUR: RGBColor = RGBColor(20, 140, 60);
 pub const X_COLOUR: RGBColor = RGBColor(170, 30, 120);
 /// Colour of the mark lines.
 pub const MARK_COLOUR: RGBColor = RGBColor(70, 70, 110);
+/// Colour of the brake pressure curve.
+pub const PRESSURE_COLOUR: RGBColor = RGBColor(200, 30, 30);
+/// Colour of the brake release marker (no grey: text is drawn in greys).
+pub const RELEASE_COLOUR: RGBColor = RGBColor(0, 150, 150);
+/// Colour of the P8 marker (creep law out of its range).
+pub const P8_COLOUR: RGBColor = RGBColor(230, 150, 0);
+/// Colour of the P9 marker (drive-wheel adhesion exceeded).
+pub const P9_COLOUR: RGBColor = RGBColor(150, 0, 200);
 
 /// Background colour of a phase band: light enough that curves and grid stay readable.
 pub fn phase_colour(phase: Phase) -> RGBColor {
@@ -71,6 +88,44 @@ pub struct Fig4Series {
     pub x: Vec<f64>,
     /// Phase (SPEC section 6) of each sample; it shades the interval up to the next sample.
     pub phase: Vec<Phase>,
+    /// Brake pressure p [bar]; empty when not recorded (then its panel stays empty).
+    pub pressure: Vec<f64>,
+    /// Rear brake torque M_tb [N m]; empty when not recorded (then no release marker).
+    pub m_tb: Vec<f64>,
+    /// The plant's P8 flag (creep law out of its range); empty when not recorded.
+    pub p8: Vec<bool>,
+    /// The plant's P9 flag (drive-wheel adhesion exceeded); empty when not recorded.
+    pub p9: Vec<bool>,
+}
+
+/// What a marker line stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Event {
+    /// The brake released: `M_tb` fell to 0 after holding.
+    BrakeRelease,
+    /// The plant first raised P8 (eq. 33 out of its range).
+    P8,
+    /// The plant first raised P9 (drive-wheel adhesion exceeded).
+    P9,
+}
+
+impl Event {
+    /// Its colour.
+    pub fn colour(self) -> RGBColor {
+        match self {
+            Event::BrakeRelease => RELEASE_COLOUR,
+            Event::P8 => P8_COLOUR,
+            Event::P9 => P9_COLOUR,
+        }
+    }
+
+    fn label(self, t: f64) -> String {
+        match self {
+            Event::BrakeRelease => format!("brake released at {t:.2} s"),
+            Event::P8 => format!("P8 (creep law out of range) from {t:.2} s"),
+            Event::P9 => format!("P9 (adhesion exceeded) from {t:.2} s"),
+        }
+    }
 }
 
 impl Fig4Series {
@@ -82,6 +137,39 @@ impl Fig4Series {
         self.v.push(v);
         self.x.push(x);
         self.phase.push(phase);
+    }
+
+    /// Adds the brake and the flags to the sample last pushed: pressure `p` [bar], brake
+    /// torque `m_tb` [N m] and the P8 and P9 flags.
+    pub fn push_brake(&mut self, p: f64, m_tb: f64, p8: bool, p9: bool) {
+        self.pressure.push(p);
+        self.m_tb.push(m_tb);
+        self.p8.push(p8);
+        self.p9.push(p9);
+    }
+
+    /// The marker times: the brake release (the first sample with `M_tb = 0` after one with
+    /// `M_tb > 0`), and the first samples with P8 and P9 raised.
+    pub fn events(&self) -> Vec<(Event, f64)> {
+        let mut out = Vec::new();
+        let finite = |i: &usize| self.t.get(*i).is_some_and(|t| t.is_finite());
+        if let Some(held) = (0..self.m_tb.len())
+            .filter(finite)
+            .find(|&i| self.m_tb[i] > 0.0)
+        {
+            if let Some(i) = (held..self.m_tb.len())
+                .filter(finite)
+                .find(|&i| self.m_tb[i] == 0.0)
+            {
+                out.push((Event::BrakeRelease, self.t[i]));
+            }
+        }
+        for (event, flags) in [(Event::P8, &self.p8), (Event::P9, &self.p9)] {
+            if let Some(i) = (0..flags.len()).filter(finite).find(|&i| flags[i]) {
+                out.push((event, self.t[i]));
+            }
+        }
+        out
     }
 
     /// Number of samples (the length of `t`).
@@ -393,7 +481,14 @@ impl Layout {
             ("x", s.x.len()),
             ("phase", s.phase.len()),
         ];
-        if let Some(&(column, len)) = lens.iter().find(|(_, len)| *len != n) {
+        let optional = [
+            ("pressure", s.pressure.len()),
+            ("m_tb", s.m_tb.len()),
+            ("p8", s.p8.len()),
+            ("p9", s.p9.len()),
+        ];
+        let optional = optional.iter().filter(|(_, len)| *len != 0);
+        if let Some(&(column, len)) = lens.iter().chain(optional).find(|(_, len)| *len != n) {
             return Err(PlotError::LengthMismatch {
                 path: path.to_path_buf(),
                 column,
@@ -681,14 +776,16 @@ fn tick_label(value: f64, step: f64) -> String {
     format!("{rounded:.decimals$}")
 }
 
-/// " ×10" style suffix for a scaled quantity, empty for factor 1.
-fn scale_suffix(factor: f64) -> String {
+/// The unit of a quantity in `unit` drawn multiplied by `factor`: `[m/s]` for 1, `[0.1 m/s]`
+/// for 10 (an axis value of 5 is then 0.5 m/s), `[1e-5 m]` for 100000. No "×10" that could
+/// be read either way.
+fn scaled_unit(unit: &str, factor: f64) -> String {
     if factor == 1.0 {
-        String::new()
+        format!("[{unit}]")
     } else if factor <= 1e4 {
-        format!(" ×{factor}")
+        format!("[{} {unit}]", 1.0 / factor)
     } else {
-        format!(" ×1e{}", factor.log10().round())
+        format!("[1e-{} {unit}]", factor.log10().round())
     }
 }
 
@@ -698,7 +795,7 @@ fn scale_suffix(factor: f64) -> String {
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 type DrawResult = Result<(), Box<dyn Error>>;
 
-const LEGEND_HEIGHT: u32 = 64;
+const LEGEND_HEIGHT: u32 = 90;
 const LEGEND_ROW: i32 = 26;
 
 /// One curve: its label, colour, data and the axis it belongs to.
@@ -729,8 +826,10 @@ fn draw(
 ) -> DrawResult {
     let root = BitMapBackend::new(path, (WIDTH, HEIGHT)).into_drawing_area();
     root.fill(&WHITE)?;
-    let legend_height = if painter.is_some() { LEGEND_HEIGHT } else { 0 };
-    let (plot_area, _) = root.split_vertically(HEIGHT - legend_height);
+    let (plot_area, lower) = root.split_vertically(MAIN_HEIGHT);
+    let (x_area, lower) = lower.split_vertically(PANEL_HEIGHT);
+    let (p_area, _legend) = lower.split_vertically(PANEL_HEIGHT);
+    let events = s.events();
 
     // M_k and v go first and wider: where M_fw = M_k (stuck) or x = v = 0 their edges show.
     let curves = [
@@ -751,7 +850,7 @@ fn draw(
             width: 2,
         },
         Curve {
-            label: format!("v [m/s]{} (right)", scale_suffix(lay.v_scale)),
+            label: format!("v {} (right)", scaled_unit("m/s", lay.v_scale)),
             colour: V_COLOUR,
             y: &s.v,
             scale: lay.v_scale,
@@ -759,7 +858,7 @@ fn draw(
             width: 3,
         },
         Curve {
-            label: format!("x [m]{} (right)", scale_suffix(lay.x_scale)),
+            label: format!("x {} (right)", scaled_unit("m", lay.x_scale)),
             colour: X_COLOUR,
             y: &s.x,
             scale: lay.x_scale,
@@ -848,6 +947,13 @@ fn draw(
         }
     }
 
+    for &(event, t) in &events {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t, l0), (t, l1)],
+            event.colour().stroke_width(2),
+        )))?;
+    }
+
     let dashed = |points: Vec<(f64, f64)>| DashedLineSeries::new(points, 8, 5, MARK_COLOUR.into());
     // (text, anchor pixel, true when the label sits above the anchor)
     let mut mark_labels: Vec<(String, (i32, i32), bool)> = Vec::new();
@@ -884,6 +990,39 @@ fn draw(
         let (x, _) = px(t, l0);
         line((x, y_bottom), (x, y_bottom + tick))?;
     }
+
+    let mm_marks: Vec<(f64, String)> = marks
+        .hlines
+        .iter()
+        .filter(|m| m.axis == Axis::Displacement)
+        .map(|m| (m.value * 1e3, m.label.clone()))
+        .collect();
+    let x_panel = Panel {
+        caption: "zoom on the hold and elastic phases: the body's travel before it rolls",
+        y_label: "x [mm]",
+        colour: X_COLOUR,
+        t: &s.t,
+        y: &s.x,
+        scale: 1e3,
+        t_range: hold_window(s, &events, lay.t),
+        hlines: mm_marks,
+    };
+    draw_panel(&root, &x_area, painter, &x_panel, &events, &lay.bands)?;
+    let p_panel = Panel {
+        caption: if s.pressure.is_empty() {
+            "brake pressure: not recorded"
+        } else {
+            "rear brake chamber pressure"
+        },
+        y_label: "p [bar]",
+        colour: PRESSURE_COLOUR,
+        t: &s.t,
+        y: &s.pressure,
+        scale: 1.0,
+        t_range: lay.t,
+        hlines: Vec::new(),
+    };
+    draw_panel(&root, &p_area, painter, &p_panel, &events, &lay.bands)?;
 
     let Some(painter) = painter else {
         root.present()?;
@@ -935,9 +1074,9 @@ fn draw(
     label("t [s]", 17.0, (mid_x, y_bottom + tick + 24), desc, false)?;
     label("M_k, M_fw [N m]", 17.0, (16, mid_y), desc, true)?;
     let right_desc = format!(
-        "v [m/s]{}, x [m]{}",
-        scale_suffix(lay.v_scale),
-        scale_suffix(lay.x_scale)
+        "v {}, x {}",
+        scaled_unit("m/s", lay.v_scale),
+        scaled_unit("m", lay.x_scale)
     );
     label(&right_desc, 17.0, (WIDTH as i32 - 38, mid_y), desc, true)?;
     // Mark labels on a light box; one that would cover an earlier one moves right of it.
@@ -980,10 +1119,245 @@ fn draw(
         .into_iter()
         .map(|p| (Swatch::Band(phase_colour(p)), p.name().to_string()))
         .collect::<Vec<_>>();
-    let origin = (x_left, (HEIGHT - LEGEND_HEIGHT) as i32 + 6);
-    draw_legend(&root, painter, origin, &[entries, phases])?;
+    let mut markers = Vec::new();
+    if !s.pressure.is_empty() {
+        markers.push((
+            Swatch::Line(PRESSURE_COLOUR),
+            "p [bar] (lowest panel)".to_string(),
+        ));
+    }
+    markers.extend(
+        events
+            .iter()
+            .map(|&(e, t)| (Swatch::Line(e.colour()), e.label(t))),
+    );
+    let origin = (x_left, (HEIGHT - LEGEND_HEIGHT) as i32 + 4);
+    draw_legend(&root, painter, origin, &[entries, phases, markers])?;
 
     root.present()?;
+    Ok(())
+}
+
+/// One lower panel: a single curve against time on one y axis.
+struct Panel<'a> {
+    /// Written in the panel's top left corner.
+    caption: &'a str,
+    /// The y axis's description, with its unit.
+    y_label: &'a str,
+    colour: RGBColor,
+    t: &'a [f64],
+    y: &'a [f64],
+    /// Factor `y` is multiplied by before it is drawn (1e3: m to mm).
+    scale: f64,
+    t_range: (f64, f64),
+    /// Dashed horizontal lines, in the drawn unit, with their labels.
+    hlines: Vec<(f64, String)>,
+}
+
+/// The time window of the x [mm] panel: from the start to a little after the hold ends (the
+/// brake release, else the first ROLLING or SLIDING sample, else the run's end).
+fn hold_window(s: &Fig4Series, events: &[(Event, f64)], whole: (f64, f64)) -> (f64, f64) {
+    let released = events
+        .iter()
+        .find(|(e, _)| *e == Event::BrakeRelease)
+        .map(|&(_, t)| t);
+    let moving = || {
+        (0..s.len())
+            .find(|&i| s.t[i].is_finite() && matches!(s.phase[i], Phase::Rolling | Phase::Sliding))
+            .map(|i| s.t[i])
+    };
+    match released.or_else(moving) {
+        Some(end) if end > whole.0 => {
+            let margin = (0.25 * (end - whole.0)).max(0.1);
+            (whole.0, (end + margin).min(whole.1))
+        }
+        _ => whole,
+    }
+}
+
+/// Draws `panel` into `area` (pixels through `root`, on which the chart's coordinates are
+/// absolute) over the phase `bands`, with the events as vertical lines; text only with a
+/// painter.
+fn draw_panel(
+    root: &Area<'_>,
+    area: &Area<'_>,
+    painter: Option<&Painter<'_>>,
+    panel: &Panel<'_>,
+    events: &[(Event, f64)],
+    bands: &[(Phase, f64, f64)],
+) -> DrawResult {
+    let (t0, t1) = if panel.t_range.1 > panel.t_range.0 {
+        panel.t_range
+    } else {
+        (panel.t_range.0 - 0.5, panel.t_range.0 + 0.5)
+    };
+    let inside = |t: f64| t >= t0 && t <= t1;
+    let data: Vec<f64> = panel
+        .t
+        .iter()
+        .zip(panel.y)
+        .filter(|(t, _)| inside(**t))
+        .map(|(_, y)| y * panel.scale)
+        .collect();
+    // A line far off the data (a roll-back limit of metres on the mm panel) would flatten it.
+    let reach = 2.0 * max_abs(&data);
+    let hlines: Vec<&(f64, String)> = panel.hlines.iter().filter(|h| h.0.abs() <= reach).collect();
+    let values = data.iter().copied().chain(hlines.iter().map(|h| h.0));
+    let (lo, hi) = extent_with_zero(values).unwrap_or((0.0, 1.0));
+    let step = nice_step((hi - lo) / 4.0);
+    let (y0, y1) = ((lo / step).floor() * step, (hi / step).ceil() * step);
+    let (y0, y1) = if y1 > y0 { (y0, y1) } else { (y0, y0 + step) };
+    let (top, side, bottom) = if painter.is_some() {
+        (24, 84, 40)
+    } else {
+        (14, 14, 14)
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin(14)
+        .margin_top(top)
+        .x_label_area_size(bottom)
+        .y_label_area_size(side)
+        .right_y_label_area_size(side)
+        .build_cartesian_2d(t0..t1, y0..y1)?;
+    let spec = chart.as_coord_spec().clone();
+    let px = |t: f64, y: f64| spec.translate(&(t, y));
+    let (x_left, y_top) = px(t0, y1);
+    let (x_right, y_bottom) = px(t1, y0);
+
+    for &(phase, a, b) in bands.iter().filter(|b| b.1 < t1 && b.2 > t0) {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(a.max(t0), y0), (b.min(t1), y1)],
+            phase_colour(phase).filled(),
+        )))?;
+    }
+    let grid = RGBColor(120, 120, 120).mix(0.3);
+    let y_ticks: Vec<f64> = (0..)
+        .map(|k| y0 + f64::from(k) * step)
+        .take_while(|y| *y <= y1 + step * 1e-9)
+        .collect();
+    let t_step = nice_step((t1 - t0) / 10.0);
+    let first = (t0 / t_step - 1e-9).ceil();
+    let t_ticks: Vec<f64> = (0..)
+        .map(|k| (first + f64::from(k)) * t_step)
+        .take_while(|t| *t <= t1 + t_step * 1e-9)
+        .collect();
+    for &y in &y_ticks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t0, y), (t1, y)],
+            grid,
+        )))?;
+    }
+    for &t in &t_ticks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t, y0), (t, y1)],
+            grid.mix(0.6),
+        )))?;
+    }
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(t0, 0.0), (t1, 0.0)],
+        BLACK.mix(0.6),
+    )))?;
+    for (value, _) in hlines.iter().copied() {
+        chart.draw_series(DashedLineSeries::new(
+            vec![(t0, *value), (t1, *value)],
+            8,
+            5,
+            MARK_COLOUR.into(),
+        ))?;
+    }
+    for &(event, t) in events.iter().filter(|(_, t)| inside(*t)) {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t, y0), (t, y1)],
+            event.colour().stroke_width(2),
+        )))?;
+    }
+    let style = panel.colour.stroke_width(2);
+    for segment in segments(panel.t, panel.y, panel.scale) {
+        let segment: Vec<(f64, f64)> = segment.into_iter().filter(|p| inside(p.0)).collect();
+        match segment.len() {
+            0 => {}
+            1 => {
+                chart.draw_series(std::iter::once(Circle::new(
+                    segment[0],
+                    3,
+                    panel.colour.filled(),
+                )))?;
+            }
+            _ => {
+                chart.draw_series(LineSeries::new(segment, style))?;
+            }
+        }
+    }
+
+    let tick = 6;
+    root.draw(&Rectangle::new(
+        [(x_left, y_top), (x_right, y_bottom)],
+        BLACK,
+    ))?;
+    let line = |a: (i32, i32), b: (i32, i32)| root.draw(&PathElement::new(vec![a, b], BLACK));
+    for &y in &y_ticks {
+        let (_, py) = px(t0, y);
+        line((x_left - tick, py), (x_left, py))?;
+    }
+    for &t in &t_ticks {
+        let (x, _) = px(t, y0);
+        line((x, y_bottom), (x, y_bottom + tick))?;
+    }
+    let Some(painter) = painter else {
+        return Ok(());
+    };
+    let label = |text: &str, size: f32, at, align, vertical| {
+        painter.text(root, text, size, at, align, vertical, BLACK)
+    };
+    for &y in &y_ticks {
+        let (_, py) = px(t0, y);
+        label(
+            &tick_label(y, step),
+            15.0,
+            (x_left - tick - 4, py),
+            (Align::End, Align::Middle),
+            false,
+        )?;
+    }
+    for &t in &t_ticks {
+        let (x, _) = px(t, y0);
+        label(
+            &tick_label(t, t_step),
+            15.0,
+            (x, y_bottom + tick + 3),
+            (Align::Middle, Align::Start),
+            false,
+        )?;
+    }
+    let mid_y = (y_top + y_bottom) / 2;
+    let desc = (Align::Middle, Align::Start);
+    label(panel.y_label, 17.0, (16, mid_y), desc, true)?;
+    label(
+        "t [s]",
+        15.0,
+        (x_right + 18, y_bottom + tick + 3),
+        (Align::Start, Align::Start),
+        false,
+    )?;
+    label(
+        panel.caption,
+        15.0,
+        (x_left, y_top - 4),
+        (Align::Start, Align::End),
+        false,
+    )?;
+    for (value, text) in hlines.iter().copied() {
+        let (_, py) = px(t0, *value);
+        painter.text(
+            root,
+            text,
+            14.0,
+            (x_left + 6, py - 3),
+            (Align::Start, Align::End),
+            false,
+            MARK_COLOUR,
+        )?;
+    }
     Ok(())
 }
 
@@ -1095,6 +1469,32 @@ mod tests {
         let used = |(lo, hi): (f64, f64), top: f64| top / (hi - lo);
         assert!(used(a.left, 16_600.0) > 0.85, "{a:?}");
         assert!(used(a.right, 10.9) > 0.7, "{a:?}");
+    }
+
+    #[test]
+    fn a_scaled_quantity_is_labelled_with_its_unit() {
+        assert_eq!(scaled_unit("m/s", 1.0), "[m/s]");
+        assert_eq!(scaled_unit("m/s", 10.0), "[0.1 m/s]");
+        assert_eq!(scaled_unit("m", 100.0), "[0.01 m]");
+        assert_eq!(scaled_unit("m", 1e6), "[1e-6 m]");
+    }
+
+    #[test]
+    fn events_are_the_release_and_the_first_p8_and_p9() {
+        let mut s = Fig4Series::default();
+        for i in 0..10 {
+            let t = f64::from(i);
+            s.push(t, 0.0, 0.0, 0.0, 0.0, Phase::Stationary);
+            // Not held at first (a plant waiting for its brake), held, released at 5 s.
+            let m_tb = if (1..5).contains(&i) { 9000.0 } else { 0.0 };
+            s.push_brake(3.0, m_tb, i >= 7, false);
+        }
+        assert_eq!(
+            s.events(),
+            vec![(Event::BrakeRelease, 5.0), (Event::P8, 7.0)]
+        );
+        let lay = Layout::new(Path::new("p.png"), &s, &PlotMarks::default()).unwrap();
+        assert_eq!(hold_window(&s, &s.events(), lay.t), (0.0, 6.25));
     }
 
     #[test]

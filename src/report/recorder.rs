@@ -91,6 +91,12 @@ impl Recorder {
     pub fn row(&mut self, s: &Sample) {
         let o = &s.out;
         self.series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
+        self.series.push_brake(
+            s.pressure_bar,
+            o.m_tb,
+            o.flags.creep_law_invalid,
+            o.flags.adhesion_exceeded,
+        );
         if self.error.is_none() {
             self.error = self.trace.row(s).err();
         }

@@ -8,7 +8,8 @@ use std::path::Path;
 use hillsim::plant::Phase;
 use hillsim::report::plot::{
     phase_colour, write_fig4_png, Axis, Fig4Series, Mark, PlotError, PlotMarks, HEIGHT,
-    MARK_COLOUR, MFW_COLOUR, MK_COLOUR, V_COLOUR, WIDTH, X_COLOUR,
+    MAIN_HEIGHT, MARK_COLOUR, MFW_COLOUR, MK_COLOUR, P8_COLOUR, P9_COLOUR, PANEL_HEIGHT,
+    PRESSURE_COLOUR, RELEASE_COLOUR, V_COLOUR, WIDTH, X_COLOUR,
 };
 use plot_support::{synthetic_start, Picture};
 
@@ -182,4 +183,69 @@ fn bad_input_is_refused_with_a_clear_error() {
     let err = write_fig4_png(&missing_dir, "t", &synthetic_start(), &none).unwrap_err();
     assert!(matches!(err, PlotError::Draw { .. }), "{err}");
     assert!(err.to_string().contains("no/such/dir/plot.png"), "{err}");
+}
+
+/// The synthetic start with its brake: held at 3 bar until 1.4 s, P8 from 2.5 s, P9 from 3 s.
+fn with_brake() -> Fig4Series {
+    let mut s = synthetic_start();
+    for i in 0..s.len() {
+        let t = s.t[i];
+        let p = if t < 1.4 { 3.0 } else { 0.0 };
+        s.push_brake(p, 3000.0 * p, t >= 2.5, t >= 3.0);
+    }
+    s
+}
+
+#[test]
+fn the_millimetres_before_the_body_moves_are_drawn_tall_with_the_brake_and_the_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = render(
+        dir.path(),
+        "panels.png",
+        &with_brake(),
+        &PlotMarks::default(),
+    );
+    // x rises by 8 mm in the elastic zone: on the main panel's metre axis that is under a
+    // pixel; the x [mm] panel below it draws it over most of its height.
+    let panel = MAIN_HEIGHT..MAIN_HEIGHT + PANEL_HEIGHT;
+    let rows = p.rows_with(X_COLOUR, panel.clone());
+    assert!(
+        rows > PANEL_HEIGHT as usize / 2,
+        "x spans only {rows} rows of the x [mm] panel"
+    );
+    let pressure = MAIN_HEIGHT + PANEL_HEIGHT..MAIN_HEIGHT + 2 * PANEL_HEIGHT;
+    let n = p.count_in_rows(PRESSURE_COLOUR, pressure.clone());
+    assert!(n >= CURVE_PIXELS, "pressure curve: {n} pixels in its panel");
+    // The release and the two warnings are vertical lines through all three panels.
+    for (name, colour) in [
+        ("release", RELEASE_COLOUR),
+        ("P8", P8_COLOUR),
+        ("P9", P9_COLOUR),
+    ] {
+        let main = p.rows_with(colour, 0..MAIN_HEIGHT);
+        let low = p.rows_with(colour, pressure.clone());
+        assert!(
+            main > 300 && low > 50,
+            "{name} marker: {main} rows in the main panel, {low} in the pressure panel"
+        );
+    }
+    // The release (1.4 s) lies in the x [mm] panel's window, the warnings (2.5 s, 3 s) after it.
+    assert!(p.rows_with(RELEASE_COLOUR, panel.clone()) > 50);
+    assert_eq!(
+        p.count_in_rows(P9_COLOUR, panel),
+        0,
+        "P9 is outside the zoom"
+    );
+
+    // Without brake columns: no marker, no pressure curve, the x [mm] panel all the same.
+    let p = render(
+        dir.path(),
+        "plain.png",
+        &synthetic_start(),
+        &PlotMarks::default(),
+    );
+    for colour in [RELEASE_COLOUR, P8_COLOUR, P9_COLOUR, PRESSURE_COLOUR] {
+        assert_eq!(p.count(colour), 0, "{colour:?}");
+    }
+    assert!(p.rows_with(X_COLOUR, MAIN_HEIGHT..MAIN_HEIGHT + PANEL_HEIGHT) > 50);
 }

@@ -58,6 +58,26 @@ impl Picture {
             .count()
     }
 
+    /// Pixels of exactly `colour` in rows `rows`.
+    pub fn count_in_rows(&self, colour: RGBColor, rows: std::ops::Range<u32>) -> usize {
+        let (w, c) = (self.width as usize, [colour.0, colour.1, colour.2]);
+        self.rgb[rows.start as usize * w..rows.end as usize * w]
+            .iter()
+            .filter(|p| **p == c)
+            .count()
+    }
+
+    /// Rows among `rows` with at least one pixel of exactly `colour`: how tall it is drawn.
+    pub fn rows_with(&self, colour: RGBColor, rows: std::ops::Range<u32>) -> usize {
+        let (w, c) = (self.width as usize, [colour.0, colour.1, colour.2]);
+        rows.filter(|&r| {
+            self.rgb[r as usize * w..(r as usize + 1) * w]
+                .iter()
+                .any(|p| *p == c)
+        })
+        .count()
+    }
+
     /// Number of distinct colours.
     pub fn distinct_colours(&self) -> usize {
         let mut all: Vec<[u8; 3]> = self.rgb.clone();
