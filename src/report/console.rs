@@ -1,11 +1,13 @@
 //! The console report: one line per assertion with the measured value beside its limit, the
-//! faults that fired, and a closing tally.
+//! faults that fired, the plant's warnings (worded by `super::summary::warning_lines`), and a
+//! closing tally.
 //!
 //! Owns the wording a person reads in a terminal or CI log. It must not judge (verdicts come
 //! from `crate::testing::evaluate`) nor write files.
 
 use std::fmt::Write as _;
 
+use super::summary::warning_lines;
 use crate::testing::ScenarioResult;
 
 /// The lines for one scenario, each ending in a newline.
@@ -33,6 +35,9 @@ pub fn scenario_text(r: &ScenarioResult) -> String {
                 f.fault_index, f.description
             ),
         };
+    }
+    for line in warning_lines(&r.flags) {
+        let _ = writeln!(t, "  {line}");
     }
     t
 }

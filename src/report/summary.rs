@@ -1,14 +1,16 @@
 //! `summary.json` and the short summary printed for a person.
 //!
-//! Owns the JSON document around a run's [`Summary`] and the wording of the printed digest.
-//! It must not compute figures: `crate::sim::analysis` does.
+//! Owns the JSON document around a run's [`Summary`], the wording of the printed digest, and
+//! the one wording of the plant's warnings ([`warning_lines`]: what each flag means for the
+//! result), which `hillsim test`'s console report prints too. It must not compute figures:
+//! `crate::sim::analysis` does.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use serde::Serialize;
 
-use crate::sim::{RunResult, Summary};
+use crate::sim::{FlagKind, FlagTimes, RunResult, Summary};
 
 /// The document written to `summary.json`.
 #[derive(Debug, Serialize)]
@@ -32,6 +34,44 @@ pub struct SummaryDoc<'a> {
 pub fn write_json(path: &Path, doc: &SummaryDoc) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(doc).map_err(std::io::Error::other)?;
     std::fs::write(path, text + "\n")
+}
+
+/// One line per flag the plant raised: what it is, from when, and what it means for the
+/// result.
+pub fn warning_lines(f: &FlagTimes) -> Vec<String> {
+    f.raised()
+        .into_iter()
+        .map(|(kind, t0)| {
+            let (what, meaning) = match kind {
+                FlagKind::AdhesionExceeded => (
+                    "drive-wheel adhesion exceeded (P9)",
+                    "the front wheels would spin, which the model cannot show: the motion from \
+                     then on is not physical",
+                ),
+                FlagKind::CreepLawInvalid => (
+                    "eq. 33 outside its validity (P8)",
+                    "M_k is beyond the range of the drive tyres' creep law: M_fw and f_kw from \
+                     then on are extrapolated, the motion an estimate",
+                ),
+                FlagKind::Stalled => (
+                    "engine stalled",
+                    "the run ended there: a figure it never reached (move-off, ...) is \
+                     missing, not failed by the vehicle",
+                ),
+                FlagKind::EventOverflow => (
+                    "more events in a step than resolved",
+                    "that step was finished as it stood: the trace there is approximate; a \
+                     smaller dt_s resolves it",
+                ),
+                FlagKind::InputNotFinite => (
+                    "non-finite input replaced by 0",
+                    "the plant ran on 0 instead of the input: the run from then on is not the \
+                     one asked for",
+                ),
+            };
+            format!("WARNING: {what} from t = {t0:.3} s: {meaning}")
+        })
+        .collect()
 }
 
 fn opt(v: Option<f64>, unit: &str) -> String {
@@ -92,17 +132,8 @@ pub fn digest(name: &str, r: &RunResult) -> String {
         "  energy: in {:.1} J, residual {:.2e} of throughput",
         e.e_in, e.residual_rel
     );
-    let f = &s.flags;
-    for (what, when) in [
-        ("drive-wheel adhesion exceeded (P9)", f.adhesion_exceeded_s),
-        ("eq. 33 outside its validity (P8)", f.creep_law_invalid_s),
-        ("engine stalled", f.stalled_s),
-        ("more events in a step than resolved", f.event_overflow_s),
-        ("non-finite input replaced by 0", f.input_not_finite_s),
-    ] {
-        if let Some(t0) = when {
-            let _ = writeln!(t, "  WARNING: {what} from t = {t0:.3} s");
-        }
+    for line in warning_lines(&s.flags) {
+        let _ = writeln!(t, "  {line}");
     }
     t
 }

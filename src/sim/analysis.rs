@@ -9,6 +9,7 @@
 use serde::Serialize;
 
 use super::figures::{MoveOff, Rollback};
+use super::sample::Sample;
 use crate::plant::{EnergyLedger, Event, EventKind, Flags, Outputs, Phase, RearMode};
 /// Most events kept in a summary; later ones are counted only.
 const MAX_EVENTS: usize = 10_000;
@@ -44,6 +45,64 @@ pub struct FlagTimes {
     pub event_overflow_s: Option<f64>,
     /// A non-finite input was replaced by 0.
     pub input_not_finite_s: Option<f64>,
+}
+
+impl FlagTimes {
+    /// Takes the plant's flags after the step to time `t` [s].
+    pub fn observe(&mut self, t: f64, f: &Flags) {
+        if *f == Flags::default() {
+            return;
+        }
+        let first = |slot: &mut Option<f64>, raised: bool| {
+            if raised && slot.is_none() {
+                *slot = Some(t);
+            }
+        };
+        first(&mut self.adhesion_exceeded_s, f.adhesion_exceeded);
+        first(&mut self.creep_law_invalid_s, f.creep_law_invalid);
+        first(&mut self.stalled_s, f.stalled);
+        first(&mut self.event_overflow_s, f.event_overflow);
+        first(&mut self.input_not_finite_s, f.input_not_finite);
+    }
+
+    /// When each flag was first raised in a run's samples (as the summary has them, for the
+    /// verdicts' console report).
+    pub fn of_samples(samples: &[Sample]) -> FlagTimes {
+        let mut f = FlagTimes::default();
+        for s in samples {
+            f.observe(s.out.t, &s.out.flags);
+        }
+        f
+    }
+
+    /// Each flag raised, with when first [s], in the order a report lists them.
+    pub fn raised(&self) -> Vec<(FlagKind, f64)> {
+        [
+            (FlagKind::AdhesionExceeded, self.adhesion_exceeded_s),
+            (FlagKind::CreepLawInvalid, self.creep_law_invalid_s),
+            (FlagKind::Stalled, self.stalled_s),
+            (FlagKind::EventOverflow, self.event_overflow_s),
+            (FlagKind::InputNotFinite, self.input_not_finite_s),
+        ]
+        .into_iter()
+        .filter_map(|(k, t)| t.map(|t| (k, t)))
+        .collect()
+    }
+}
+
+/// Which flag of [`FlagTimes`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlagKind {
+    /// P9.
+    AdhesionExceeded,
+    /// P8.
+    CreepLawInvalid,
+    /// The engine stalled.
+    Stalled,
+    /// A step held more events than it resolves.
+    EventOverflow,
+    /// A non-finite input was replaced by 0.
+    InputNotFinite,
 }
 
 /// The state at the end of the run.
@@ -183,19 +242,7 @@ impl Analysis {
                 phase: o.phase,
             });
         }
-        let f = &o.flags;
-        if *f != Flags::default() {
-            let first = |slot: &mut Option<f64>, raised: bool| {
-                if raised && slot.is_none() {
-                    *slot = Some(o.t);
-                }
-            };
-            first(&mut self.flags.adhesion_exceeded_s, f.adhesion_exceeded);
-            first(&mut self.flags.creep_law_invalid_s, f.creep_law_invalid);
-            first(&mut self.flags.stalled_s, f.stalled);
-            first(&mut self.flags.event_overflow_s, f.event_overflow);
-            first(&mut self.flags.input_not_finite_s, f.input_not_finite);
-        }
+        self.flags.observe(o.t, &o.flags);
         self.last = FinalState {
             t_s: o.t,
             x_m: o.x,

@@ -11,7 +11,7 @@ pub mod figures;
 pub mod runner;
 pub mod sample;
 
-pub use analysis::{Analysis, Summary};
+pub use analysis::{Analysis, FlagKind, FlagTimes, Summary};
 pub use figures::{FaultFiring, MOVE_OFF_DISTANCE};
 pub use runner::{run_scenario, RunResult, SimError};
 pub use sample::Sample;

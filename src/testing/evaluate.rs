@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::record::{MessageTiming, TestRecord};
 use crate::config::{Assertion, Check, InputSel, Scenario};
 use crate::sim::figures;
-use crate::sim::{FaultFiring, MOVE_OFF_DISTANCE};
+use crate::sim::{FaultFiring, FlagTimes, MOVE_OFF_DISTANCE};
 
 /// The outcome of one assertion.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -67,6 +67,9 @@ pub struct ScenarioResult {
     pub messages: Vec<MessageTiming>,
     /// Wall-clock time of the run [s] (for JUnit's `time`).
     pub wall_time_s: f64,
+    /// When the plant first raised each of its flags (P8, P9, ...); the console prints them.
+    #[serde(skip)]
+    pub flags: FlagTimes,
 }
 
 /// Judges every assertion of `scenario` on `record`.
@@ -86,6 +89,7 @@ pub fn evaluate(scenario: &Scenario, record: &TestRecord, wall_time_s: f64) -> S
         faults_fired: record.faults_fired.clone(),
         messages: record.messages.clone(),
         wall_time_s,
+        flags: FlagTimes::of_samples(&record.samples),
     }
 }
 

@@ -280,3 +280,60 @@ fn an_ecu_that_starts_late_is_reported_with_its_wait() {
         "{stdout}"
     );
 }
+
+/// The `WARNING` lines of a command's output; each must say, on its own line, what the flag
+/// means for the result.
+fn warnings(stdout: &str) -> Vec<&str> {
+    stdout
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("WARNING"))
+        .collect()
+}
+
+#[test]
+fn every_warning_says_what_it_means_for_the_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // paper-fig4a raises P8 and P9 (the digest of `hillsim sim`).
+    let out = hillsim()
+        .args([
+            "sim",
+            root.join("scenarios/paper-fig4a.toml").to_str().unwrap(),
+        ])
+        .args(["--out", dir.path().join("sim").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let sim = warnings(&stdout);
+    assert_eq!(sim.len(), 2, "{stdout}");
+    assert!(
+        sim.contains(
+            &"WARNING: drive-wheel adhesion exceeded (P9) from t = 1.748 s: the front wheels \
+              would spin, which the model cannot show: the motion from then on is not physical"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        sim.iter().any(|l| l
+            .starts_with("WARNING: eq. 33 outside its validity (P8) from t = 1.129 s: ")
+            && l.contains("extrapolated")),
+        "{stdout}"
+    );
+    // paper-step-4500 raises P8 while the ramp carries M_k to 9,000 N m (`hillsim test`).
+    let out = hillsim()
+        .arg("test")
+        .arg(root.join("scenarios/hsa/paper-step-4500.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let test = warnings(&stdout);
+    assert_eq!(test.len(), 1, "{stdout}");
+    assert!(
+        test[0].starts_with("WARNING: eq. 33 outside its validity (P8) from t = 5.8")
+            && test[0].contains(": M_k is beyond the range of the drive tyres' creep law"),
+        "{stdout}"
+    );
+}

@@ -70,6 +70,7 @@ fn results() -> Vec<ScenarioResult> {
                 periods: PeriodStats::from_periods(&[0.01, 0.011]),
             }],
             wall_time_s: 0.25,
+            flags: Default::default(),
         },
         ScenarioResult {
             name: "plain".into(),
@@ -81,6 +82,7 @@ fn results() -> Vec<ScenarioResult> {
             faults_fired: Vec::new(),
             messages: Vec::new(),
             wall_time_s: 0.5,
+            flags: Default::default(),
         },
     ]
 }
