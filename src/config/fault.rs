@@ -67,6 +67,17 @@ pub enum CorruptMode {
     BadCounter,
 }
 
+impl CorruptMode {
+    /// The `mode` as written in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            CorruptMode::FlipBits => "flip_bits",
+            CorruptMode::WrongLength => "wrong_length",
+            CorruptMode::BadCounter => "bad_counter",
+        }
+    }
+}
+
 /// A time window [s]; `to_s = None` runs to the end.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Window {
@@ -172,7 +183,7 @@ impl Fault {
                 message,
                 mode,
                 rate: r,
-            } => format!("corrupt {dir} {message} {mode:?} {}", rate(r)),
+            } => format!("corrupt {dir} {message} {} {}", mode.name(), rate(r)),
             FaultKind::Silence { message } => format!("silence {dir} {message}"),
             FaultKind::TxOutage => "tx_outage".to_string(),
         };

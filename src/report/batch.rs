@@ -152,11 +152,8 @@ fn run_one(
         match Recorder::create(d) {
             Ok(r) => rec = Some(r),
             Err(e) => {
-                let reason = e.reason();
-                eprintln!(
-                    "error: cannot write {}: {reason}",
-                    d.join("trace.csv").display()
-                );
+                // The folder's or the trace's own error, naming the one that failed.
+                eprintln!("error: {e}");
                 ok = false;
             }
         }

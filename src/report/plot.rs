@@ -256,8 +256,14 @@ pub enum PlotError {
         value: f64,
         rule: &'static str,
     },
-    /// The drawing or the file write failed.
-    #[error("cannot write plot {path}: {message}")]
+    /// The picture file could not be written.
+    #[error("cannot write plot {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The drawing failed.
+    #[error("cannot draw plot {}: {message}", path.display())]
     Draw { path: PathBuf, message: String },
 }
 
@@ -283,9 +289,30 @@ fn render(
 ) -> Result<(), PlotError> {
     let layout = Layout::new(path, series, marks)?;
     let painter = font.map(|font| Painter { font });
-    draw(path, title, series, marks, &layout, painter.as_ref()).map_err(|e| PlotError::Draw {
-        path: path.to_path_buf(),
-        message: e.to_string(),
+    draw(path, title, series, marks, &layout, painter.as_ref()).map_err(|e| {
+        // plotters reports a failed file write as the Debug form of its image error
+        // (`ImageError(IoError(Os {..}))`): name the file's own error instead, when there is one.
+        let existed = path.exists();
+        let opened = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path);
+        match opened {
+            Err(source) => PlotError::Write {
+                path: path.to_path_buf(),
+                source,
+            },
+            Ok(_) => {
+                if !existed {
+                    let _ = std::fs::remove_file(path);
+                }
+                PlotError::Draw {
+                    path: path.to_path_buf(),
+                    message: e.to_string(),
+                }
+            }
+        }
     })
 }
 

@@ -21,6 +21,7 @@ mod codec_proptest;
 mod config_scenario;
 mod config_vehicle;
 mod demo_cli;
+mod format_reference;
 mod layering;
 mod model_statement;
 mod node_lockstep;

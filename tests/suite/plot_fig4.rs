@@ -181,8 +181,25 @@ fn bad_input_is_refused_with_a_clear_error() {
 
     let missing_dir = dir.path().join("no/such/dir/plot.png");
     let err = write_fig4_png(&missing_dir, "t", &synthetic_start(), &none).unwrap_err();
-    assert!(matches!(err, PlotError::Draw { .. }), "{err}");
-    assert!(err.to_string().contains("no/such/dir/plot.png"), "{err}");
+    assert!(matches!(err, PlotError::Write { .. }), "{err}");
+    let text = err.to_string();
+    assert!(text.contains("no/such/dir/plot.png"), "{err}");
+    assert!(
+        text.ends_with("No such file or directory (os error 2)"),
+        "{err}"
+    );
+    // A folder where the picture should go: the file's own error, not plotters' Debug form.
+    let folder = dir.path().join("plot.png");
+    std::fs::create_dir(&folder).unwrap();
+    let err = write_fig4_png(&folder, "t", &synthetic_start(), &none).unwrap_err();
+    let text = err.to_string();
+    assert_eq!(
+        text,
+        format!(
+            "cannot write plot {}: Is a directory (os error 21)",
+            folder.display()
+        )
+    );
 }
 
 /// The synthetic start with its brake: held at 3 bar until 1.4 s, P8 from 2.5 s, P9 from 3 s.

@@ -337,3 +337,34 @@ fn every_warning_says_what_it_means_for_the_result() {
         "{stdout}"
     );
 }
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_scenario(
+        dir.path(),
+        "blocked",
+        "[[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    // A file where the scenario's output folder should go.
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    std::fs::write(out_dir.join("blocked"), "").unwrap();
+    let out = hillsim()
+        .arg("test")
+        .arg(&s)
+        .args(["--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let folder = out_dir.join("blocked");
+    assert!(
+        stderr.contains(&format!(
+            "error: cannot create output folder {}: File exists (os error 17)",
+            folder.display()
+        )),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("trace.csv"), "{stderr}");
+}

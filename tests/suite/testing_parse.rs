@@ -212,6 +212,11 @@ tolerance_pct = 10
     );
     assert_eq!(f[0].describe(), "drop rx EngineTorque p=0.2");
     assert_eq!(f[4].describe(), "silence rx MyEcuStatus from 2 s to 3 s");
+    // The mode as the file spells it, not the Rust variant (`BadCounter`).
+    assert_eq!(
+        f[3].describe(),
+        "corrupt tx BodyMotion bad_counter every 7th"
+    );
 
     let a = &s.assertions;
     assert_eq!(a.len(), 9);

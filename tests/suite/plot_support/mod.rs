@@ -70,12 +70,8 @@ impl Picture {
     /// Rows among `rows` with at least one pixel of exactly `colour`: how tall it is drawn.
     pub fn rows_with(&self, colour: RGBColor, rows: std::ops::Range<u32>) -> usize {
         let (w, c) = (self.width as usize, [colour.0, colour.1, colour.2]);
-        rows.filter(|&r| {
-            self.rgb[r as usize * w..(r as usize + 1) * w]
-                .iter()
-                .any(|p| *p == c)
-        })
-        .count()
+        rows.filter(|&r| self.rgb[r as usize * w..(r as usize + 1) * w].contains(&c))
+            .count()
     }
 
     /// Number of distinct colours.
