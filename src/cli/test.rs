@@ -15,6 +15,7 @@ use super::progress::Progress;
 use hillsim::config::{DriveInput, EcuSpec, Scenario};
 use hillsim::report::{run_batch, BatchOutcome};
 use hillsim::sim::Sample;
+use hillsim::testing::bench_refusal;
 use hillsim::testing::record_bus;
 use hillsim::testing::record_virtual;
 use hillsim::testing::{OfflineRunner, RunError, TestRecord, TestRunner};
@@ -80,6 +81,7 @@ impl TestRunner for VirtualRunner {
                 )),
                 _ => None,
             })
+            .or_else(|| bench_refusal(s))
     }
 
     fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, RunError> {
@@ -92,7 +94,9 @@ struct BusRunner(String);
 
 impl TestRunner for BusRunner {
     fn refuses(&self, s: &Scenario) -> Option<String> {
-        fuel_refusal(s).or_else(|| pressure_table_refusal(s))
+        fuel_refusal(s)
+            .or_else(|| pressure_table_refusal(s))
+            .or_else(|| bench_refusal(s))
     }
 
     fn record(&self, s: &Scenario, row: &mut dyn FnMut(&Sample)) -> Result<TestRecord, RunError> {

@@ -12,7 +12,6 @@ use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
 
-use crate::plant::Phase;
 use crate::sim::Sample;
 
 use super::plot::{write_fig4_png, Fig4Series, PlotError, PlotMarks};
@@ -55,16 +54,27 @@ struct PlotRows {
     /// Keep every this many rows (doubles each time the series fills).
     stride: u64,
     /// The last row taken, when the stride left it out.
-    last: Option<(f64, f64, f64, f64, f64, Phase)>,
+    last: Option<Sample>,
+}
+
+/// Adds sample `s` to the plot's series: its Fig. 4 curves, brake and flags.
+fn push_sample(series: &mut Fig4Series, s: &Sample) {
+    let o = &s.out;
+    series.push(o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
+    series.push_brake(
+        s.pressure_bar,
+        o.m_tb,
+        o.flags.creep_law_invalid,
+        o.flags.adhesion_exceeded,
+    );
 }
 
 impl PlotRows {
-    fn push(&mut self, o: &crate::plant::Outputs) {
-        let row = (o.t, o.m_k, o.m_fw, o.v, o.x, o.phase);
+    fn push(&mut self, row: &Sample) {
         let stride = self.stride.max(1);
         if self.seen.is_multiple_of(stride) {
             let s = &mut self.series;
-            s.push(row.0, row.1, row.2, row.3, row.4, row.5);
+            push_sample(s, row);
             self.last = None;
             if s.len() >= MAX_PLOT_ROWS {
                 keep_every_other(&mut s.t);
@@ -73,10 +83,14 @@ impl PlotRows {
                 keep_every_other(&mut s.v);
                 keep_every_other(&mut s.x);
                 keep_every_other(&mut s.phase);
+                keep_every_other(&mut s.pressure);
+                keep_every_other(&mut s.m_tb);
+                keep_every_other(&mut s.p8);
+                keep_every_other(&mut s.p9);
                 self.stride = stride * 2;
             }
         } else {
-            self.last = Some(row);
+            self.last = Some(*row);
         }
         self.seen += 1;
     }
@@ -84,7 +98,7 @@ impl PlotRows {
     /// The series, with the last row.
     fn finish(mut self) -> Fig4Series {
         if let Some(r) = self.last {
-            self.series.push(r.0, r.1, r.2, r.3, r.4, r.5);
+            push_sample(&mut self.series, &r);
         }
         self.series
     }
@@ -148,7 +162,7 @@ impl Recorder {
     /// Takes one row: a line of the trace and (thinned, see [`MAX_PLOT_ROWS`]) a point of the
     /// plot.
     pub fn row(&mut self, s: &Sample) {
-        self.series.push(&s.out);
+        self.series.push(s);
         if self.error.is_none() {
             self.error = self.trace.row(s).err();
         }
@@ -199,7 +213,7 @@ mod tests {
         let n = 5 * MAX_PLOT_ROWS + 7;
         for i in 0..n {
             out.t = i as f64;
-            rows.push(&out);
+            rows.push(&Sample::offline(out, 0.0));
             assert!(rows.series.len() < MAX_PLOT_ROWS);
         }
         let s = rows.finish();
@@ -207,11 +221,16 @@ mod tests {
         assert_eq!(s.t[0], 0.0);
         assert_eq!(*s.t.last().unwrap(), (n - 1) as f64);
         assert!(s.t.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(
+            s.pressure.len(),
+            s.t.len(),
+            "the brake series is thinned alike"
+        );
         // Below the bound every row is kept.
         let mut few = PlotRows::default();
         for i in 0..1000 {
             out.t = i as f64;
-            few.push(&out);
+            few.push(&Sample::offline(out, 0.0));
         }
         assert_eq!(few.finish().t, (0..1000).map(f64::from).collect::<Vec<_>>());
     }

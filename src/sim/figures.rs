@@ -95,14 +95,22 @@ pub fn time_in_phase(
 
 pub use super::jerk::{peak_jerk, PeakJerk};
 
-/// When the wheel torque first reached `M_k,roll`, and the first time at or after it that the
-/// brake pressure was at or below `p0`.
+/// When the wheel torque first reached `M_k,roll`, when the brake was released relative to
+/// that, and whether it was applied again afterwards.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrakeRelease {
     /// First time `M_k >= M_k,roll` [s].
     pub torque_sufficient_s: Option<f64>,
-    /// First time at or after it with `p <= p0` [s].
+    /// A release before that: the first time the pressure fell to `p0` or below after having
+    /// been above it, while `M_k < M_k,roll` (the paper's law, SPEC P10), with `M_k` then
+    /// [s, N m]. The samples before the brake was first applied (a plant waiting for its first
+    /// brake frame reports 0 bar) are no release.
+    pub early: Option<(f64, f64)>,
+    /// First time at or after `torque_sufficient_s` with `p <= p0` [s].
     pub released_s: Option<f64>,
+    /// First time after `released_s` that the pressure rose above `p0` again, and that
+    /// pressure [s, bar]: the brake was not released for good.
+    pub reapplied: Option<(f64, f64)>,
     /// Pressure at the last sample [bar].
     pub final_pressure_bar: f64,
 }
@@ -112,6 +120,8 @@ pub struct BrakeRelease {
 pub struct BrakeReleaseTracker {
     m_k_roll: f64,
     p0_bar: f64,
+    /// The pressure has been above `p0` (before `M_k,roll` was reached).
+    applied: bool,
     figures: BrakeRelease,
 }
 
@@ -122,9 +132,12 @@ impl BrakeReleaseTracker {
         BrakeReleaseTracker {
             m_k_roll,
             p0_bar,
+            applied: false,
             figures: BrakeRelease {
                 torque_sufficient_s: None,
+                early: None,
                 released_s: None,
+                reapplied: None,
                 final_pressure_bar: f64::NAN,
             },
         }
@@ -133,16 +146,25 @@ impl BrakeReleaseTracker {
     /// Takes one sample.
     pub fn observe(&mut self, s: &Sample) {
         let f = &mut self.figures;
+        let (t, p) = (s.out.t, s.pressure_bar);
         if f.torque_sufficient_s.is_none() && s.out.m_k >= self.m_k_roll {
-            f.torque_sufficient_s = Some(s.out.t);
+            f.torque_sufficient_s = Some(t);
         }
-        if f.torque_sufficient_s.is_some()
-            && f.released_s.is_none()
-            && s.pressure_bar <= self.p0_bar
-        {
-            f.released_s = Some(s.out.t);
+        if f.torque_sufficient_s.is_none() {
+            // Before M_k,roll: a fall to p0 after the brake was applied is an early release.
+            if p > self.p0_bar {
+                self.applied = true;
+            } else if self.applied && f.early.is_none() {
+                f.early = Some((t, s.out.m_k));
+            }
+        } else if f.released_s.is_none() {
+            if p <= self.p0_bar {
+                f.released_s = Some(t);
+            }
+        } else if f.reapplied.is_none() && p > self.p0_bar {
+            f.reapplied = Some((t, p));
         }
-        f.final_pressure_bar = s.pressure_bar;
+        f.final_pressure_bar = p;
     }
 
     /// The figures so far.

@@ -7,6 +7,7 @@
 //! must not define a figure (those modules do) nor compare with a limit
 //! (`crate::testing::evaluate` does).
 
+use super::analysis::FlagTimes;
 use super::figures::{timeout_up, BrakeRelease, BrakeReleaseTracker, MoveOff, Rollback, TimeWhere};
 use super::jerk::PeakJerk;
 use super::sample::Sample;
@@ -33,6 +34,7 @@ pub struct RunFigures {
     release: BrakeReleaseTracker,
     jerks: Vec<PeakJerk>,
     non_finite: NonFinite,
+    flags: FlagTimes,
 }
 
 const INPUTS: [InputSel; 3] = [InputSel::Torque, InputSel::Brake, InputSel::Any];
@@ -58,6 +60,7 @@ impl RunFigures {
             release: BrakeReleaseTracker::new(m_k_roll, p0_bar),
             jerks,
             non_finite: NonFinite::default(),
+            flags: FlagTimes::default(),
         }
     }
 
@@ -81,6 +84,7 @@ impl RunFigures {
         self.last_t = o.t;
         self.rollback.observe(o.t, o.x);
         self.move_off.observe(o.t, o.x);
+        self.flags.observe(o.t, &o.flags);
         for (key, w) in &mut self.phases {
             let hit = key.0 == o.phase && key.1.is_none_or(|m| m == o.rear_mode);
             w.observe(hit, o.t, prev);
@@ -144,6 +148,11 @@ impl RunFigures {
     /// The brake release figures.
     pub fn brake_release(&self) -> BrakeRelease {
         self.release.figures()
+    }
+
+    /// When the plant first raised each of its flags (P8, P9, ...).
+    pub fn flags(&self) -> FlagTimes {
+        self.flags
     }
 
     /// Peak jerk over window `w` and its time: `None` inside when the record is shorter than

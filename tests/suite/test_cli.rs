@@ -295,3 +295,181 @@ fn a_blown_up_simulation_fails_its_scenario_with_exit_3_in_every_runner() {
         String::from_utf8_lossy(&out.stdout)
     );
 }
+
+/// A test scenario (safe law, torque ramp) with `extra` appended, written into `dir`.
+fn write_scenario(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "name = \"{name}\"\nduration_s = 2.0\n[torque]\nkind = \"transmission\"\npoints = \
+         [[0.0, 0.0], [10.0, 260.0]]\n[ecu]\nkind = \"builtin\"\nlaw = \"safe\"\n{extra}"
+    );
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_measurement_that_cannot_happen_is_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write_scenario(
+        dir.path(),
+        "good",
+        "[[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    let no_message = write_scenario(
+        dir.path(),
+        "no-message",
+        "[[assert]]\nkind = \"cycle_time\"\nmessage = \"BodyMotoin\"\ntolerance_pct = 5\n",
+    );
+    let event = write_scenario(
+        dir.path(),
+        "event",
+        "[[assert]]\nkind = \"cycle_time\"\nmessage = \"PlantCommand\"\ntolerance_pct = 5\n",
+    );
+    let fault = write_scenario(
+        dir.path(),
+        "fault",
+        "[[fault]]\nkind = \"freeze\"\nmessage = \"BrakePressure\"\nsignal = \"RearBrakePresure\"\n\
+         value = 3.0\nfrom_s = 1.0\n\
+         [[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    let out = hillsim()
+        .arg("test")
+        .args([&good, &no_message, &event, &fault])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    eprintln!("{stderr}");
+    assert_eq!(out.status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(stdout.is_empty(), "nothing may run: {stdout}");
+    for (file, words) in [
+        (&no_message, "no-message.toml:10: assertion `cycle_time[BodyMotoin]`: the DBC has no message BodyMotoin; its periodic messages: "),
+        (&event, "event.toml:10: assertion `cycle_time[PlantCommand]`: PlantCommand has no cycle time in the DBC"),
+        (&fault, "fault.toml: fault 0: the DBC has no signal BrakePressure.RearBrakePresure"),
+    ] {
+        assert!(stderr.contains(words), "{} not refused with `{words}`:\n{stderr}", file.display());
+    }
+    assert!(
+        stderr.contains("BodyMotion"),
+        "the refusal lists the messages: {stderr}"
+    );
+}
+
+#[test]
+fn an_ecu_that_starts_late_is_reported_with_its_wait() {
+    let dir = tempfile::tempdir().unwrap();
+    // The first BrakePressure frame passes at 0.7 s: the plant stands at t = 0 until then.
+    let late = write_scenario(
+        dir.path(),
+        "late",
+        "[[fault]]\nkind = \"silence\"\nmessage = \"BrakePressure\"\nfrom_s = 0.0\nto_s = 0.7\n\
+         [[assert]]\nkind = \"no_input_timeout\"\ninput = \"brake\"\n\
+         [[assert]]\nkind = \"expect_input_timeout\"\ninput = \"brake\"\n",
+    );
+    let out = hillsim().arg("test").arg(&late).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("{stdout}");
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(!stdout.contains("up for 0.000 s"), "{stdout}");
+    // 0.7 s of waiting; the flag is up once three BrakePressure cycles (30 ms) have passed.
+    assert!(
+        stdout.contains(
+            "FAIL no_input_timeout: BrakePressure input timeout up for 0.669 s before the \
+             plant's first step (it stood at t = 0 for 0.700 s waiting for the first \
+             BrakePressure frame: the ECU under test started late)"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("PASS expect_input_timeout: BrakePressure input timeout raised before"),
+        "{stdout}"
+    );
+}
+
+/// The `WARNING` lines of a command's output; each must say, on its own line, what the flag
+/// means for the result.
+fn warnings(stdout: &str) -> Vec<&str> {
+    stdout
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("WARNING"))
+        .collect()
+}
+
+#[test]
+fn every_warning_says_what_it_means_for_the_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // paper-fig4a raises P8 and P9 (the digest of `hillsim sim`).
+    let out = hillsim()
+        .args([
+            "sim",
+            root.join("scenarios/paper-fig4a.toml").to_str().unwrap(),
+        ])
+        .args(["--out", dir.path().join("sim").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let sim = warnings(&stdout);
+    assert_eq!(sim.len(), 2, "{stdout}");
+    assert!(
+        sim.contains(
+            &"WARNING: drive-wheel adhesion exceeded (P9) from t = 1.748 s: the front wheels \
+              would spin, which the model cannot show: the motion from then on is not physical"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        sim.iter().any(|l| l
+            .starts_with("WARNING: eq. 33 outside its validity (P8) from t = 1.129 s: ")
+            && l.contains("extrapolated")),
+        "{stdout}"
+    );
+    // paper-step-4500 raises P8 while the ramp carries M_k to 9,000 N m (`hillsim test`).
+    let out = hillsim()
+        .arg("test")
+        .arg(root.join("scenarios/hsa/paper-step-4500.toml"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let test = warnings(&stdout);
+    assert_eq!(test.len(), 1, "{stdout}");
+    assert!(
+        test[0].starts_with("WARNING: eq. 33 outside its validity (P8) from t = 5.8")
+            && test[0].contains(": M_k is beyond the range of the drive tyres' creep law"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn an_output_folder_that_cannot_be_made_is_named_as_such() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = write_scenario(
+        dir.path(),
+        "blocked",
+        "[[assert]]\nkind = \"max_rollback_m\"\nlimit = 0.05\n",
+    );
+    // A file where the scenario's output folder should go.
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    std::fs::write(out_dir.join("blocked"), "").unwrap();
+    let out = hillsim()
+        .arg("test")
+        .arg(&s)
+        .args(["--out", out_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let folder = out_dir.join("blocked");
+    assert!(
+        stderr.contains(&format!(
+            "error: cannot create output folder {}: File exists (os error 17)",
+            folder.display()
+        )),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("trace.csv"), "{stderr}");
+}

@@ -76,6 +76,7 @@ fn results() -> Vec<ScenarioResult> {
             }],
             wall_time_s: 0.25,
             validity: valid(),
+            flags: Default::default(),
         },
         ScenarioResult {
             name: "plain".into(),
@@ -88,6 +89,7 @@ fn results() -> Vec<ScenarioResult> {
             messages: Vec::new(),
             wall_time_s: 0.5,
             validity: valid(),
+            flags: Default::default(),
         },
     ]
 }

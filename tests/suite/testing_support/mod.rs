@@ -55,6 +55,7 @@ pub fn record_of(samples: &[Sample]) -> TestRecord {
         m_k_roll: M_K_ROLL,
         p0_bar: P0,
         e_m: 0.00809,
+        start_wait: Default::default(),
     }
 }
 
