@@ -87,7 +87,16 @@ pub fn record_bus(
         Some(EcuSpec::Bus) => Some(DEFAULT_STARTUP_S),
         Some(EcuSpec::Builtin { .. }) | None => None,
     };
-    let result = runtime.block_on(async {
+    // The run goes on a thread of its own while this one hands every published snapshot to
+    // the figures and the trace as it arrives, so memory does not grow with the run (the
+    // channel ends when the session, its sender, is gone).
+    let mut figures = figures_for(ts, plant.m_k_roll(), ts.vehicle.p0_bar);
+    let mut ledger = None;
+    let mut start_wait = StartWait::default();
+    let mut ticks = 0;
+    let result = std::thread::scope(|scope| {
+        let run = scope.spawn(|| {
+            runtime.block_on(async {
         // An ECU outside hillsim may take a while to start (an interpreter importing its
         // libraries): the run begins with its first BrakePressure frame, or after `startup_s`
         // without one (the brake timeout then says so).
@@ -152,22 +161,22 @@ pub fn record_bus(
             .map_err(|e| RunError::Monitor(e.to_string()))?;
         let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
         Ok::<_, RunError>(outcome.map(|o| (o, arrivals, firings))?)
+        })
+        });
+        for s in snap_rx {
+            observe_wait(&mut start_wait, &mut ticks, &s, ts.dt_s);
+            let sample = snapshot_sample(&s);
+            figures.observe(&sample);
+            ledger = Some(s.ledger);
+            row(&sample);
+        }
+        run.join()
+            .unwrap_or_else(|_| Err(RunError::Monitor("the run's thread panicked".to_string())))
     });
     if let Some(c) = child {
         stop_child(c);
     }
     let (_outcome, arrivals, firings) = result?;
-    let mut figures = figures_for(ts, plant.m_k_roll(), ts.vehicle.p0_bar);
-    let mut ledger = None;
-    let mut start_wait = StartWait::default();
-    let mut ticks = 0;
-    for s in snap_rx.try_iter() {
-        observe_wait(&mut start_wait, &mut ticks, &s, ts.dt_s);
-        let sample = snapshot_sample(&s);
-        figures.observe(&sample);
-        ledger = Some(s.ledger);
-        row(&sample);
-    }
     let messages = message_timings(&bench, &arrivals);
     Ok(TestRecord {
         runner: format!("bus {iface}"),
