@@ -97,70 +97,70 @@ pub fn record_bus(
     let result = std::thread::scope(|scope| {
         let run = scope.spawn(|| {
             runtime.block_on(async {
-        // An ECU outside hillsim may take a while to start (an interpreter importing its
-        // libraries): the run begins with its first BrakePressure frame, or after `startup_s`
-        // without one (the brake timeout then says so).
-        if let (Some(limit), Some(id)) = (startup_s, brake_id) {
-            let mut watch = open(iface)?;
-            let first = tokio::time::timeout(Duration::from_secs_f64(limit), async {
-                while let Some(f) = watch.recv().await {
-                    if f.frame.id() == id {
-                        return true;
+                // An ECU outside hillsim may take a while to start (an interpreter importing
+                // its libraries): the run begins with its first BrakePressure frame, or after
+                // `startup_s` without one (the brake timeout then says so).
+                if let (Some(limit), Some(id)) = (startup_s, brake_id) {
+                    let mut watch = open(iface)?;
+                    let first = tokio::time::timeout(Duration::from_secs_f64(limit), async {
+                        while let Some(f) = watch.recv().await {
+                            if f.frame.id() == id {
+                                return true;
+                            }
+                        }
+                        false
+                    })
+                    .await;
+                    if !matches!(first, Ok(true)) {
+                        tracing::warn!(
+                            "{where_}: no BrakePressure frame from the ECU under test within {limit} s"
+                        );
                     }
                 }
-                false
-            })
-            .await;
-            if !matches!(first, Ok(true)) {
-                tracing::warn!(
-                    "{where_}: no BrakePressure frame from the ECU under test within {limit} s"
-                );
-            }
-        }
-        let plant_bus = open(iface)?;
-        let engine_bus = open(iface)?;
-        let mut monitor = open(iface)?;
-        let start = MonoTime::now();
-        let injector = FaultInjector::new(&bench.db, &ts.faults, ts.seed)
-            .map_err(|source| RunError::Fault {
-                path: ts.path.clone(),
-                source,
-            })?
-            .with_origin(start);
-        let injector = Arc::new(Mutex::new(injector));
-        let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
-        let mut session = Session::new(&bench, cfg)
-            .snapshots(snap_tx)
-            .filter(Arc::clone(&injector));
-        let monitor_stop = session.shutdown().wait_owned();
-        let monitor_task = tokio::spawn(async move {
-            let mut arrivals = Arrivals::new();
-            tokio::pin!(monitor_stop);
-            loop {
-                tokio::select! {
-                    biased;
-                    _ = &mut monitor_stop => break,
-                    f = monitor.recv() => {
-                        let Some(f) = f else { break };
-                        let t = f.t.as_nanos().saturating_sub(start.as_nanos()) as f64 * 1e-9;
-                        arrivals.entry(f.frame.id().id).or_default().push(t);
+                let plant_bus = open(iface)?;
+                let engine_bus = open(iface)?;
+                let mut monitor = open(iface)?;
+                let start = MonoTime::now();
+                let injector = FaultInjector::new(&bench.db, &ts.faults, ts.seed)
+                    .map_err(|source| RunError::Fault {
+                        path: ts.path.clone(),
+                        source,
+                    })?
+                    .with_origin(start);
+                let injector = Arc::new(Mutex::new(injector));
+                let cfg = NodeConfig::with_dt(Duration::from_secs_f64(ts.dt_s));
+                let mut session = Session::new(&bench, cfg)
+                    .snapshots(snap_tx)
+                    .filter(Arc::clone(&injector));
+                let monitor_stop = session.shutdown().wait_owned();
+                let monitor_task = tokio::spawn(async move {
+                    let mut arrivals = Arrivals::new();
+                    tokio::pin!(monitor_stop);
+                    loop {
+                        tokio::select! {
+                            biased;
+                            _ = &mut monitor_stop => break,
+                            f = monitor.recv() => {
+                                let Some(f) = f else { break };
+                                let t = f.t.as_nanos().saturating_sub(start.as_nanos()) as f64 * 1e-9;
+                                arrivals.entry(f.frame.id().id).or_default().push(t);
+                            }
+                        }
                     }
+                    arrivals
+                });
+                if let Some(b) = builtin {
+                    session = session.ecu(b, open(iface)?);
                 }
-            }
-            arrivals
-        });
-        if let Some(b) = builtin {
-            session = session.ecu(b, open(iface)?);
-        }
-        let session = session.ecu(engine, engine_bus);
-        // Ctrl-C or SIGTERM ends the scenario early: what was recorded is judged and reported.
-        let stop = crate::node::stop_signal(Some(Duration::from_secs_f64(ts.duration_s)));
-        let outcome = session.run(plant_bus, stop).await;
-        let arrivals = monitor_task
-            .await
-            .map_err(|e| RunError::Monitor(e.to_string()))?;
-        let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
-        Ok::<_, RunError>(outcome.map(|o| (o, arrivals, firings))?)
+                let session = session.ecu(engine, engine_bus);
+                // Ctrl-C or SIGTERM ends the scenario early: what was recorded is judged and reported.
+                let stop = crate::node::stop_signal(Some(Duration::from_secs_f64(ts.duration_s)));
+                let outcome = session.run(plant_bus, stop).await;
+                let arrivals = monitor_task
+                    .await
+                    .map_err(|e| RunError::Monitor(e.to_string()))?;
+                let firings = injector.lock().map(|i| i.firings()).unwrap_or_default();
+                Ok::<_, RunError>(outcome.map(|o| (o, arrivals, firings))?)
         })
         });
         for s in snap_rx {
