@@ -153,7 +153,8 @@ pub fn record_bus(
                     session = session.ecu(b, open(iface)?);
                 }
                 let session = session.ecu(engine, engine_bus);
-                // Ctrl-C or SIGTERM ends the scenario early: what was recorded is judged and reported.
+                // Ctrl-C or SIGTERM ends the scenario early: what was recorded is judged and
+                // reported.
                 let stop = crate::node::stop_signal(Some(Duration::from_secs_f64(ts.duration_s)));
                 let outcome = session.run(plant_bus, stop).await;
                 let arrivals = monitor_task
