@@ -167,6 +167,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
     let progress = std::mem::replace(&mut watcher.progress, Progress::new("", 0));
     progress.finish();
     let summary = watcher.analysis.finish(ledger);
+    let invalid = summary.validity.problem();
     let doc = SummaryDoc {
         scenario: "demo",
         scenario_file: "built-in demo".into(),
@@ -209,6 +210,10 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<Outcome> {
     if hillsim::node::interrupted() {
         eprintln!("interrupted: the demo stopped early; everything up to then was written");
         return Ok(Outcome::Interrupted);
+    }
+    if let Some(why) = invalid {
+        eprintln!("error: demo: {why}");
+        return Ok(Outcome::Invalid);
     }
     Ok(Outcome::Success)
 }

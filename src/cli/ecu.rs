@@ -9,7 +9,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::Args;
+use clap::{Args, ValueEnum};
 
 use super::exit::{refused, Outcome};
 use hillsim::bus::{socketcan_available, SocketCanBus, SocketCanConfig};
@@ -64,9 +64,13 @@ pub fn run(args: &EcuArgs) -> anyhow::Result<Outcome> {
     runtime.block_on(async {
         let bus = SocketCanBus::open(SocketCanConfig::new(&args.interface))
             .map_err(|e| refused(format!("cannot open {}: {e}", args.interface)))?;
+        let law = args
+            .law
+            .to_possible_value()
+            .map_or_else(|| format!("{:?}", args.law), |v| v.get_name().to_string());
         eprintln!(
-            "hillsim ecu: {:?} brake law on {}",
-            args.law, args.interface
+            "hillsim ecu: the {law} brake law (SPEC 10a) on {}",
+            args.interface
         );
         let stop = hillsim::node::stop_signal(args.duration.map(hillsim::node::seconds));
         let ecu = run_ecu(ecu, bus, stop).await;
