@@ -22,6 +22,6 @@ pub use json::to_json;
 pub use junit::{escape, to_junit};
 pub use limits::limit_marks;
 pub use recorder::{plot_title, Recorder};
-pub use stdout::{print_out, stdout_closed};
+pub use stdout::print_out;
 pub use summary::{digest, SummaryDoc};
 pub use trace::TraceWriter;

@@ -26,6 +26,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use ab_glyph::{point, Font, FontVec, GlyphId, PxScale, ScaleFont};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
@@ -926,36 +927,21 @@ fn draw(
     }
 
     // Grid: the y ticks are common to both axes (see `aligned_axes`).
-    let grid = RGBColor(120, 120, 120).mix(0.3);
     let y_ticks: Vec<(f64, f64)> = (0..lay.y_ticks)
         .map(|k| {
             let k = k as f64;
             (l0 + k * lay.left_step, lay.right.0 + k * lay.right_step)
         })
         .collect();
-    let t_step = nice_step((t1 - t0) / 10.0);
-    let first = (t0 / t_step - 1e-9).ceil();
-    let t_ticks: Vec<f64> = (0..)
-        .map(|k| (first + f64::from(k)) * t_step)
-        .take_while(|t| *t <= t1 + t_step * 1e-9)
-        .collect();
-    for &(l, _) in &y_ticks {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(t0, l), (t1, l)],
-            grid,
-        )))?;
-    }
-    for &t in &t_ticks {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(t, l0), (t, l1)],
-            grid.mix(0.6),
-        )))?;
-    }
-    // The shared zero line of both y axes.
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(t0, 0.0), (t1, 0.0)],
-        BLACK.mix(0.6),
-    )))?;
+    let (t_step, t_ticks) = time_ticks(t0, t1);
+    // The zero line is shared by both y axes.
+    draw_grid(
+        &mut chart,
+        (t0, t1),
+        (l0, l1),
+        y_ticks.iter().map(|y| y.0),
+        &t_ticks,
+    )?;
 
     for curve in &curves {
         let style = curve.colour.stroke_width(curve.width);
@@ -1206,6 +1192,49 @@ fn hold_window(s: &Fig4Series, events: &[(Event, f64)], whole: (f64, f64)) -> (f
 /// Draws `panel` into `area` (pixels through `root`, on which the chart's coordinates are
 /// absolute) over the phase `bands`, with the events as vertical lines; text only with a
 /// painter.
+/// A panel's chart: time against one `f64` axis.
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The time axis' step and ticks over `[t0, t1]`: about ten, at a nice step.
+fn time_ticks(t0: f64, t1: f64) -> (f64, Vec<f64>) {
+    let t_step = nice_step((t1 - t0) / 10.0);
+    let first = (t0 / t_step - 1e-9).ceil();
+    let ticks = (0..)
+        .map(|k| (first + f64::from(k)) * t_step)
+        .take_while(|t| *t <= t1 + t_step * 1e-9)
+        .collect();
+    (t_step, ticks)
+}
+
+/// A panel's grid: a light line at each y tick and each time tick, then the zero line.
+fn draw_grid(
+    chart: &mut Chart<'_, '_>,
+    (t0, t1): (f64, f64),
+    (y0, y1): (f64, f64),
+    y_ticks: impl Iterator<Item = f64>,
+    t_ticks: &[f64],
+) -> DrawResult {
+    let grid = RGBColor(120, 120, 120).mix(0.3);
+    for y in y_ticks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t0, y), (t1, y)],
+            grid,
+        )))?;
+    }
+    for &t in t_ticks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t, y0), (t, y1)],
+            grid.mix(0.6),
+        )))?;
+    }
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(t0, 0.0), (t1, 0.0)],
+        BLACK.mix(0.6),
+    )))?;
+    Ok(())
+}
+
 fn draw_panel(
     root: &Area<'_>,
     area: &Area<'_>,
@@ -1258,33 +1287,18 @@ fn draw_panel(
             phase_colour(phase).filled(),
         )))?;
     }
-    let grid = RGBColor(120, 120, 120).mix(0.3);
     let y_ticks: Vec<f64> = (0..)
         .map(|k| y0 + f64::from(k) * step)
         .take_while(|y| *y <= y1 + step * 1e-9)
         .collect();
-    let t_step = nice_step((t1 - t0) / 10.0);
-    let first = (t0 / t_step - 1e-9).ceil();
-    let t_ticks: Vec<f64> = (0..)
-        .map(|k| (first + f64::from(k)) * t_step)
-        .take_while(|t| *t <= t1 + t_step * 1e-9)
-        .collect();
-    for &y in &y_ticks {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(t0, y), (t1, y)],
-            grid,
-        )))?;
-    }
-    for &t in &t_ticks {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(t, y0), (t, y1)],
-            grid.mix(0.6),
-        )))?;
-    }
-    chart.draw_series(std::iter::once(PathElement::new(
-        vec![(t0, 0.0), (t1, 0.0)],
-        BLACK.mix(0.6),
-    )))?;
+    let (t_step, t_ticks) = time_ticks(t0, t1);
+    draw_grid(
+        &mut chart,
+        (t0, t1),
+        (y0, y1),
+        y_ticks.iter().copied(),
+        &t_ticks,
+    )?;
     for (value, _) in hlines.iter().copied() {
         chart.draw_series(DashedLineSeries::new(
             vec![(t0, *value), (t1, *value)],

@@ -22,8 +22,3 @@ pub fn print_out(args: fmt::Arguments<'_>) {
         CLOSED.store(true, Ordering::Relaxed);
     }
 }
-
-/// Whether standard output has failed (and console output stopped).
-pub fn stdout_closed() -> bool {
-    CLOSED.load(Ordering::Relaxed)
-}
