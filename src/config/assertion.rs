@@ -22,9 +22,9 @@
 
 use serde::Serialize;
 
-use super::error::{ConfigError, Location};
 use super::toml_reader::{Entry, Fields};
 use super::values::{location_of, refuse_for_kind};
+use crate::location::{LocatedError, Location};
 use crate::plant::{Phase, RearMode};
 
 /// Default width of the jerk filter [s].
@@ -155,7 +155,7 @@ const KINDS: &str = "max_rollback_m, min_rollback_m, max_time_to_move_off_s, nev
 pub(crate) fn read_assertion(
     mut t: Fields<'_, '_>,
     _index: usize,
-) -> Result<Assertion, ConfigError> {
+) -> Result<Assertion, LocatedError> {
     t.refuse_unknown(ASSERT_KEYS)?;
     let kind = t.require("kind", KINDS)?;
     let own: &[&str] = match kind.string()? {
@@ -311,7 +311,7 @@ pub(crate) fn read_assertion(
 }
 
 /// The `limit`, a finite number; `zero_ok` admits 0, else it must be > 0.
-fn limit(t: &mut Fields<'_, '_>, unit: &str, zero_ok: bool) -> Result<f64, ConfigError> {
+fn limit(t: &mut Fields<'_, '_>, unit: &str, zero_ok: bool) -> Result<f64, LocatedError> {
     let e: Entry<'_, '_> = t.require("limit", &format!("the limit in {unit}"))?;
     let x = e.finite_number()?;
     if x < 0.0 || (!zero_ok && x == 0.0) {
@@ -321,7 +321,7 @@ fn limit(t: &mut Fields<'_, '_>, unit: &str, zero_ok: bool) -> Result<f64, Confi
     Ok(x)
 }
 
-fn input(t: &mut Fields<'_, '_>) -> Result<InputSel, ConfigError> {
+fn input(t: &mut Fields<'_, '_>) -> Result<InputSel, LocatedError> {
     match t.get("input") {
         None => Ok(InputSel::Any),
         Some(i) => match i.string()? {

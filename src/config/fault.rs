@@ -21,9 +21,9 @@
 
 use serde::Serialize;
 
-use super::error::{ConfigError, Location};
 use super::toml_reader::{Entry, Fields};
 use super::values::{location_of, non_negative, non_negative_integer, refuse_for_kind};
+use crate::location::{LocatedError, Location};
 
 /// Which way a message goes, seen from the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -229,7 +229,7 @@ pub(crate) fn read_fault(
     mut t: Fields<'_, '_>,
     index: usize,
     duration_s: f64,
-) -> Result<Fault, ConfigError> {
+) -> Result<Fault, LocatedError> {
     t.refuse_unknown(FAULT_KEYS)?;
     let kind_entry = t.require("kind", "drop, delay, freeze, corrupt, silence or tx_outage")?;
     let kind_name = kind_entry.string()?;
@@ -357,7 +357,7 @@ pub(crate) fn read_fault(
 }
 
 /// A message or signal name: a non-empty identifier without spaces.
-fn message_text(e: &Entry<'_, '_>) -> Result<String, ConfigError> {
+fn message_text(e: &Entry<'_, '_>) -> Result<String, LocatedError> {
     let s = e.string()?;
     if s.is_empty() || s.chars().any(char::is_whitespace) {
         return Err(e.error(format_args!(
@@ -367,7 +367,7 @@ fn message_text(e: &Entry<'_, '_>) -> Result<String, ConfigError> {
     Ok(s.to_string())
 }
 
-fn read_rate(t: &mut Fields<'_, '_>) -> Result<Rate, ConfigError> {
+fn read_rate(t: &mut Fields<'_, '_>) -> Result<Rate, LocatedError> {
     match (t.get("probability"), t.get("every_nth")) {
         (Some(p), Some(n)) => {
             let second = if n.key_span.start > p.key_span.start {
@@ -405,7 +405,7 @@ fn read_window(
     t: &mut Fields<'_, '_>,
     from_required: bool,
     duration_s: f64,
-) -> Result<Window, ConfigError> {
+) -> Result<Window, LocatedError> {
     let from = if from_required {
         Some(t.require("from_s", "start of the window [s]")?)
     } else {

@@ -10,10 +10,10 @@ use std::ops::Range;
 
 use serde::Serialize;
 
-use super::error::ConfigError;
 use super::table::{Table, TableError};
 use super::toml_reader::Entry;
 use super::values::{non_negative, positive, refuse_for_kind, string_list};
+use crate::location::LocatedError;
 
 /// Default factor of the brake laws' holding torque over `G_a sin(alpha) r_dh` (SPEC 10a).
 pub const DEFAULT_HOLD_FACTOR: f64 = 1.2;
@@ -101,7 +101,7 @@ const BRAKE_KEYS: &[&str] = &["points", "law", "hold_factor"];
 const ECU_KEYS: &[&str] = &["kind", "law", "hold_factor", "command", "startup_s"];
 
 /// Reads `[torque]`.
-pub(crate) fn read_torque(entry: &Entry<'_, '_>) -> Result<DriveInput, ConfigError> {
+pub(crate) fn read_torque(entry: &Entry<'_, '_>) -> Result<DriveInput, LocatedError> {
     let mut t = entry.table()?;
     t.refuse_unknown(TORQUE_KEYS)?;
     let kind_entry = t.require("kind", "\"wheel\" or \"transmission\"")?;
@@ -120,7 +120,7 @@ pub(crate) fn read_torque(entry: &Entry<'_, '_>) -> Result<DriveInput, ConfigErr
 }
 
 /// Reads `[fuel]`.
-pub(crate) fn read_fuel(entry: &Entry<'_, '_>) -> Result<DriveInput, ConfigError> {
+pub(crate) fn read_fuel(entry: &Entry<'_, '_>) -> Result<DriveInput, LocatedError> {
     let mut f = entry.table()?;
     f.refuse_unknown(FUEL_KEYS)?;
     let supply_entry = f.require("supply", "fuel supply fraction, 0 to 1")?;
@@ -134,7 +134,7 @@ pub(crate) fn read_fuel(entry: &Entry<'_, '_>) -> Result<DriveInput, ConfigError
 }
 
 /// Reads `[brake]`.
-pub(crate) fn read_brake(entry: &Entry<'_, '_>) -> Result<BrakeInput, ConfigError> {
+pub(crate) fn read_brake(entry: &Entry<'_, '_>) -> Result<BrakeInput, LocatedError> {
     let mut b = entry.table()?;
     b.refuse_unknown(BRAKE_KEYS)?;
     let points = b.get("points");
@@ -169,7 +169,7 @@ pub(crate) fn read_brake(entry: &Entry<'_, '_>) -> Result<BrakeInput, ConfigErro
 }
 
 /// A built-in law from its `law` entry and optional `hold_factor` entry.
-fn read_law(l: &Entry<'_, '_>, hold: Option<Entry<'_, '_>>) -> Result<EcuSpec, ConfigError> {
+fn read_law(l: &Entry<'_, '_>, hold: Option<Entry<'_, '_>>) -> Result<EcuSpec, LocatedError> {
     let law = match l.string()? {
         "paper" => LawKind::Paper,
         "safe" => LawKind::Safe,
@@ -187,7 +187,7 @@ fn read_law(l: &Entry<'_, '_>, hold: Option<Entry<'_, '_>>) -> Result<EcuSpec, C
 }
 
 /// Reads `[ecu]`.
-pub(crate) fn read_ecu(entry: &Entry<'_, '_>) -> Result<EcuSpec, ConfigError> {
+pub(crate) fn read_ecu(entry: &Entry<'_, '_>) -> Result<EcuSpec, LocatedError> {
     let mut t = entry.table()?;
     t.refuse_unknown(ECU_KEYS)?;
     let kind = t.require("kind", "\"builtin\", \"bus\" or \"command\"")?;
@@ -233,7 +233,11 @@ pub(crate) fn read_ecu(entry: &Entry<'_, '_>) -> Result<EcuSpec, ConfigError> {
 
 /// A piecewise-linear table from `[[t_s, value], ...]`; times must not be negative, and
 /// values neither when `non_negative`.
-fn read_table(entry: &Entry<'_, '_>, unit: &str, non_negative: bool) -> Result<Table, ConfigError> {
+fn read_table(
+    entry: &Entry<'_, '_>,
+    unit: &str,
+    non_negative: bool,
+) -> Result<Table, LocatedError> {
     let pairs = entry.pairs()?;
     let at = |span: &Range<usize>, i: usize, why: String| {
         entry

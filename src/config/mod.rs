@@ -33,7 +33,6 @@
 //!   needs at least one assertion ([`load_test_scenario`]).
 
 pub(crate) mod assertion;
-mod error;
 pub(crate) mod fault;
 mod inputs;
 mod scenario;
@@ -42,8 +41,8 @@ pub(crate) mod toml_reader;
 mod values;
 mod vehicle;
 
+pub use crate::location::{LocatedError, Location};
 pub use assertion::{Assertion, Check, InputSel, DEFAULT_JERK_WINDOW_S};
-pub use error::{ConfigError, Location};
 pub use fault::{CorruptMode, Fault, FaultKind, MessageDirection, Rate, Window};
 pub use inputs::{
     BrakeInput, DriveInput, EcuSpec, LawKind, TorqueKind, DEFAULT_HOLD_FACTOR, DEFAULT_STARTUP_S,

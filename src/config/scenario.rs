@@ -12,7 +12,6 @@
 use std::path::{Path, PathBuf};
 
 use super::assertion::{read_assertion, Assertion, Check};
-use super::error::ConfigError;
 use super::fault::{read_fault, Fault};
 use super::inputs::{
     read_brake, read_ecu, read_fuel, read_torque, BrakeInput, DriveInput, EcuSpec,
@@ -20,6 +19,7 @@ use super::inputs::{
 use super::toml_reader::{Entry, Fields, Source};
 use super::values::{array_of_tables, non_empty, non_negative_integer, positive};
 use super::vehicle::{apply_overrides, check, read_vehicle_source, Origins};
+use crate::location::LocatedError;
 use crate::plant::VehicleParams;
 
 /// Default integration step [s] when `dt_s` is not written.
@@ -131,23 +131,23 @@ impl Scenario {
 
 /// Reads and checks a scenario file; a vehicle file it names is read relative to the
 /// scenario's folder.
-pub fn load_scenario(path: &Path) -> Result<Scenario, ConfigError> {
+pub fn load_scenario(path: &Path) -> Result<Scenario, LocatedError> {
     from_source(&Source::read(path)?, false)
 }
 
 /// Like [`load_scenario`], for a file's text already in memory; `path` names it in errors and
 /// its folder anchors a relative vehicle file.
-pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ConfigError> {
+pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, LocatedError> {
     from_source(&in_memory(text, path), false)
 }
 
 /// [`load_scenario`] for a test: the scenario must hold at least one `[[assert]]` entry.
-pub fn load_test_scenario(path: &Path) -> Result<Scenario, ConfigError> {
+pub fn load_test_scenario(path: &Path) -> Result<Scenario, LocatedError> {
     from_source(&Source::read(path)?, true)
 }
 
 /// [`parse_scenario`] for a test: the scenario must hold at least one `[[assert]]` entry.
-pub fn parse_test_scenario(text: &str, path: &Path) -> Result<Scenario, ConfigError> {
+pub fn parse_test_scenario(text: &str, path: &Path) -> Result<Scenario, LocatedError> {
     from_source(&in_memory(text, path), true)
 }
 
@@ -174,7 +174,7 @@ const TOP_KEYS: &[&str] = &[
     "assert",
 ];
 
-fn from_source(src: &Source, test: bool) -> Result<Scenario, ConfigError> {
+fn from_source(src: &Source, test: bool) -> Result<Scenario, LocatedError> {
     let doc = src.parse()?;
     let mut top = Fields::new(src, doc.get_ref(), 0..0, String::new());
     top.refuse_unknown(TOP_KEYS)?;
@@ -248,7 +248,7 @@ fn from_source(src: &Source, test: bool) -> Result<Scenario, ConfigError> {
 }
 
 /// `duration_s` and `dt_s`.
-fn read_times(top: &mut Fields<'_, '_>) -> Result<(f64, f64), ConfigError> {
+fn read_times(top: &mut Fields<'_, '_>) -> Result<(f64, f64), LocatedError> {
     let duration = top.require("duration_s", "simulated time in seconds")?;
     let duration_s = positive(&duration)?;
     let dt_s = match top.get("dt_s") {
@@ -283,7 +283,7 @@ fn read_drive(
     src: &Source,
     top: &mut Fields<'_, '_>,
     vehicle: &VehicleParams,
-) -> Result<DriveInput, ConfigError> {
+) -> Result<DriveInput, LocatedError> {
     let drive = match (top.get("torque"), top.get("fuel")) {
         (Some(t), Some(f)) => {
             let second = if f.key_span.start > t.key_span.start {
@@ -316,7 +316,7 @@ fn read_drive(
 }
 
 /// `output_every_s`, or the default when it suits the step.
-fn read_output_interval(top: &mut Fields<'_, '_>, dt_s: f64) -> Result<f64, ConfigError> {
+fn read_output_interval(top: &mut Fields<'_, '_>, dt_s: f64) -> Result<f64, LocatedError> {
     match top.get("output_every_s") {
         Some(e) => {
             let out = positive(&e)?;
@@ -342,7 +342,7 @@ fn read_output_interval(top: &mut Fields<'_, '_>, dt_s: f64) -> Result<f64, Conf
 }
 
 /// Exactly one of `[brake]` (a pressure table or a built-in law) and `[ecu]`.
-fn read_brake_side(top: &mut Fields<'_, '_>) -> Result<BrakeInput, ConfigError> {
+fn read_brake_side(top: &mut Fields<'_, '_>) -> Result<BrakeInput, LocatedError> {
     match (top.get("brake"), top.get("ecu")) {
         (Some(b), Some(_)) => Err(b.key_error(
             "is an offline-scenario key and cannot be given together with [ecu]: a test \
@@ -366,7 +366,7 @@ fn is_whole(ratio: f64) -> bool {
     (ratio - ratio.round()).abs() <= MULTIPLE_TOLERANCE * ratio.max(1.0)
 }
 
-fn check_output_interval(e: &Entry<'_, '_>, out: f64, dt: f64) -> Result<(), ConfigError> {
+fn check_output_interval(e: &Entry<'_, '_>, out: f64, dt: f64) -> Result<(), LocatedError> {
     let ratio = out / dt;
     if ratio < 1.0 - MULTIPLE_TOLERANCE {
         return Err(e.error(format_args!("= {out} s must be at least dt_s = {dt} s")));
@@ -387,7 +387,7 @@ fn check_output_interval(e: &Entry<'_, '_>, out: f64, dt: f64) -> Result<(), Con
 fn read_vehicle(
     src: &Source,
     entry: Option<Entry<'_, '_>>,
-) -> Result<(VehicleParams, Option<PathBuf>), ConfigError> {
+) -> Result<(VehicleParams, Option<PathBuf>), LocatedError> {
     let Some(entry) = entry else {
         return Ok((VehicleParams::default(), None));
     };

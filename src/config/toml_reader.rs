@@ -16,7 +16,7 @@ use serde::Deserialize;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 use toml::Spanned;
 
-use super::error::ConfigError;
+use crate::location::LocatedError;
 
 /// A configuration file's path and text.
 pub(crate) struct Source {
@@ -26,9 +26,9 @@ pub(crate) struct Source {
 
 impl Source {
     /// Reads `path`; a missing or unreadable file is an error naming it.
-    pub fn read(path: &Path) -> Result<Source, ConfigError> {
+    pub fn read(path: &Path) -> Result<Source, LocatedError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| ConfigError::file(path, format!("cannot read the file: {e}")))?;
+            .map_err(|e| LocatedError::file(path, format!("cannot read the file: {e}")))?;
         Ok(Source {
             path: path.to_path_buf(),
             text,
@@ -36,7 +36,7 @@ impl Source {
     }
 
     /// The file parsed as a TOML document; a syntax error is located where toml found it.
-    pub fn parse(&self) -> Result<Spanned<DeTable<'_>>, ConfigError> {
+    pub fn parse(&self) -> Result<Spanned<DeTable<'_>>, LocatedError> {
         DeTable::parse(&self.text).map_err(|e| {
             let span = e.span().unwrap_or(0..0);
             let message = format!("not valid TOML: {}", e.message().trim_end());
@@ -45,8 +45,8 @@ impl Source {
     }
 
     /// An error at `span` of this file.
-    pub fn error(&self, span: Range<usize>, message: impl Into<String>) -> ConfigError {
-        ConfigError::at(&self.path, &self.text, span, message)
+    pub fn error(&self, span: Range<usize>, message: impl Into<String>) -> LocatedError {
+        LocatedError::at(&self.path, &self.text, span, message)
     }
 }
 
@@ -69,18 +69,18 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// An error at the value, naming the key.
-    pub fn error(&self, what: impl std::fmt::Display) -> ConfigError {
+    pub fn error(&self, what: impl std::fmt::Display) -> LocatedError {
         self.src
             .error(self.value_span(), format!("`{}` {what}", self.name))
     }
 
     /// An error at the key, naming it.
-    pub fn key_error(&self, what: impl std::fmt::Display) -> ConfigError {
+    pub fn key_error(&self, what: impl std::fmt::Display) -> LocatedError {
         self.src
             .error(self.key_span.clone(), format!("`{}` {what}", self.name))
     }
 
-    fn wrong_type(&self, expected: &str) -> ConfigError {
+    fn wrong_type(&self, expected: &str) -> LocatedError {
         self.error(format_args!(
             "must be {expected}, found {}",
             article(self.value.get_ref().type_str())
@@ -88,7 +88,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A number; TOML integers are accepted as numbers too (`alpha_deg = 12`).
-    pub fn number(&self) -> Result<f64, ConfigError> {
+    pub fn number(&self) -> Result<f64, LocatedError> {
         match self.value.get_ref() {
             DeValue::Integer(_) | DeValue::Float(_) => {
                 f64::deserialize(ValueDeserializer::from(self.value.clone()))
@@ -99,7 +99,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A finite number.
-    pub fn finite_number(&self) -> Result<f64, ConfigError> {
+    pub fn finite_number(&self) -> Result<f64, LocatedError> {
         let x = self.number()?;
         if x.is_finite() {
             Ok(x)
@@ -109,7 +109,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A string.
-    pub fn string(&self) -> Result<&'a str, ConfigError> {
+    pub fn string(&self) -> Result<&'a str, LocatedError> {
         match self.value.get_ref() {
             DeValue::String(s) => Ok(s.as_ref()),
             _ => Err(self.wrong_type("a string")),
@@ -117,7 +117,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A boolean.
-    pub fn boolean(&self) -> Result<bool, ConfigError> {
+    pub fn boolean(&self) -> Result<bool, LocatedError> {
         match self.value.get_ref() {
             DeValue::Boolean(b) => Ok(*b),
             _ => Err(self.wrong_type("true or false")),
@@ -125,7 +125,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A table, with a reader over it whose keys are named `name.key`.
-    pub fn table(&self) -> Result<Fields<'a, 'i>, ConfigError> {
+    pub fn table(&self) -> Result<Fields<'a, 'i>, LocatedError> {
         match self.value.get_ref() {
             DeValue::Table(t) => Ok(Fields::new(
                 self.src,
@@ -138,7 +138,7 @@ impl<'a, 'i> Entry<'a, 'i> {
     }
 
     /// A list of `[t, y]` pairs of numbers, each with the span of its pair.
-    pub fn pairs(&self) -> Result<Vec<SpannedPair>, ConfigError> {
+    pub fn pairs(&self) -> Result<Vec<SpannedPair>, LocatedError> {
         let DeValue::Array(items) = self.value.get_ref() else {
             return Err(self.wrong_type("a list of [time, value] pairs"));
         };
@@ -248,7 +248,7 @@ impl<'a, 'i> Fields<'a, 'i> {
     }
 
     /// An error at the table itself.
-    pub fn error(&self, message: impl Into<String>) -> ConfigError {
+    pub fn error(&self, message: impl Into<String>) -> LocatedError {
         self.src.error(self.span(), message)
     }
 
@@ -275,7 +275,7 @@ impl<'a, 'i> Fields<'a, 'i> {
     }
 
     /// The entry for `key`, which must be written.
-    pub fn require(&mut self, key: &str, what: &str) -> Result<Entry<'a, 'i>, ConfigError> {
+    pub fn require(&mut self, key: &str, what: &str) -> Result<Entry<'a, 'i>, LocatedError> {
         match self.get(key) {
             Some(e) => Ok(e),
             None => {
@@ -308,7 +308,7 @@ impl<'a, 'i> Fields<'a, 'i> {
     /// Refuses the first key (in file order) that is not one of `known`, suggesting the
     /// nearest known key for a likely typo. Call it before reading, so that a misspelt key
     /// is reported as such rather than as a missing one.
-    pub fn refuse_unknown(&self, known: &[&str]) -> Result<(), ConfigError> {
+    pub fn refuse_unknown(&self, known: &[&str]) -> Result<(), LocatedError> {
         let first_unknown = (0..self.names.len())
             .filter(|&i| !known.contains(&self.names[i].1))
             .min_by_key(|&i| self.entry(i).key_span.start);

@@ -11,11 +11,11 @@ use std::ops::Range;
 use serde::Deserialize;
 use toml::de::{DeValue, ValueDeserializer};
 
-use super::error::{ConfigError, Location};
 use super::toml_reader::{Entry, Fields};
+use crate::location::{LocatedError, Location};
 
 /// A finite number > 0.
-pub(crate) fn positive(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
+pub(crate) fn positive(e: &Entry<'_, '_>) -> Result<f64, LocatedError> {
     let x = e.finite_number()?;
     if x <= 0.0 {
         return Err(e.error(format_args!("must be greater than 0, found {x}")));
@@ -24,7 +24,7 @@ pub(crate) fn positive(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
 }
 
 /// A finite number >= 0.
-pub(crate) fn non_negative(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
+pub(crate) fn non_negative(e: &Entry<'_, '_>) -> Result<f64, LocatedError> {
     let x = e.finite_number()?;
     if x < 0.0 {
         return Err(e.error(format_args!("must not be negative, found {x}")));
@@ -33,7 +33,7 @@ pub(crate) fn non_negative(e: &Entry<'_, '_>) -> Result<f64, ConfigError> {
 }
 
 /// A TOML integer >= 0.
-pub(crate) fn non_negative_integer(e: &Entry<'_, '_>) -> Result<u64, ConfigError> {
+pub(crate) fn non_negative_integer(e: &Entry<'_, '_>) -> Result<u64, LocatedError> {
     match e.value.get_ref() {
         DeValue::Integer(_) => {
             let i = i64::deserialize(ValueDeserializer::from(e.value.clone()))
@@ -48,7 +48,7 @@ pub(crate) fn non_negative_integer(e: &Entry<'_, '_>) -> Result<u64, ConfigError
 }
 
 /// A string that is not empty or blank.
-pub(crate) fn non_empty<'a>(e: &Entry<'a, '_>) -> Result<&'a str, ConfigError> {
+pub(crate) fn non_empty<'a>(e: &Entry<'a, '_>) -> Result<&'a str, LocatedError> {
     let s = e.string()?;
     if s.trim().is_empty() {
         return Err(e.error("must not be empty"));
@@ -57,7 +57,7 @@ pub(crate) fn non_empty<'a>(e: &Entry<'a, '_>) -> Result<&'a str, ConfigError> {
 }
 
 /// A list of strings.
-pub(crate) fn string_list(e: &Entry<'_, '_>) -> Result<Vec<String>, ConfigError> {
+pub(crate) fn string_list(e: &Entry<'_, '_>) -> Result<Vec<String>, LocatedError> {
     let DeValue::Array(items) = e.value.get_ref() else {
         return Err(e.error("must be a list of strings, e.g. [\"python3\", \"ecu.py\"]"));
     };
@@ -83,7 +83,7 @@ pub(crate) fn refuse_for_kind(
     t: &mut Fields<'_, '_>,
     allowed: &[&str],
     kind: &Entry<'_, '_>,
-) -> Result<(), ConfigError> {
+) -> Result<(), LocatedError> {
     for e in t.remaining() {
         if !allowed.contains(&e.key) {
             return Err(e.key_error(format_args!(
@@ -101,7 +101,7 @@ pub(crate) fn refuse_for_kind(
 pub(crate) fn array_of_tables<'a, 'i>(
     entry: &Entry<'a, 'i>,
     key: &str,
-) -> Result<Vec<(usize, Fields<'a, 'i>)>, ConfigError> {
+) -> Result<Vec<(usize, Fields<'a, 'i>)>, LocatedError> {
     let DeValue::Array(items) = entry.value.get_ref() else {
         return Err(entry.key_error(format_args!(
             "must be written as [[{key}]] tables (one per entry), not as {}",

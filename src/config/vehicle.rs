@@ -10,19 +10,19 @@ use std::path::{Path, PathBuf};
 
 use toml::Value;
 
-use super::error::{ConfigError, Location};
 use super::toml_reader::{did_you_mean, Entry, Fields, Source};
+use crate::location::{LocatedError, Location};
 use crate::plant::{ParamError, VehicleParams};
 
 /// Reads and validates a vehicle file. Keys absent from the file keep the built-in default
 /// (`VehicleParams::default()`, the truck of SPEC section 9).
-pub fn load_vehicle(path: &Path) -> Result<VehicleParams, ConfigError> {
+pub fn load_vehicle(path: &Path) -> Result<VehicleParams, LocatedError> {
     let src = Source::read(path)?;
     vehicle_from_source(&src)
 }
 
 /// Like [`load_vehicle`], for a file's text already in memory; `path` names it in errors.
-pub fn parse_vehicle(text: &str, path: &Path) -> Result<VehicleParams, ConfigError> {
+pub fn parse_vehicle(text: &str, path: &Path) -> Result<VehicleParams, LocatedError> {
     let src = Source {
         path: path.to_path_buf(),
         text: text.to_string(),
@@ -30,11 +30,11 @@ pub fn parse_vehicle(text: &str, path: &Path) -> Result<VehicleParams, ConfigErr
     vehicle_from_source(&src)
 }
 
-fn vehicle_from_source(src: &Source) -> Result<VehicleParams, ConfigError> {
+fn vehicle_from_source(src: &Source) -> Result<VehicleParams, LocatedError> {
     let mut origins = Origins::default();
     let params = read_vehicle_source(src, &VehicleParams::default(), &mut origins)?;
     check(&params, &origins, |e| {
-        ConfigError::file(
+        LocatedError::file(
             &src.path,
             format!("{e} (built-in default, not set in this file)"),
         )
@@ -47,7 +47,7 @@ pub(crate) fn read_vehicle_source(
     src: &Source,
     base: &VehicleParams,
     origins: &mut Origins,
-) -> Result<VehicleParams, ConfigError> {
+) -> Result<VehicleParams, LocatedError> {
     let doc = src.parse()?;
     let mut fields = Fields::new(src, doc.get_ref(), 0..0, String::new());
     apply_overrides(base, fields.remaining(), origins)
@@ -86,7 +86,7 @@ pub(crate) fn apply_overrides(
     base: &VehicleParams,
     entries: Vec<Entry<'_, '_>>,
     origins: &mut Origins,
-) -> Result<VehicleParams, ConfigError> {
+) -> Result<VehicleParams, LocatedError> {
     let mut table = parameter_table(base);
     for entry in entries {
         let value = match table.get(entry.key) {
@@ -115,13 +115,13 @@ pub(crate) fn apply_overrides(
 pub(crate) fn check(
     params: &VehicleParams,
     origins: &Origins,
-    unwritten: impl FnOnce(&ParamError) -> ConfigError,
-) -> Result<(), ConfigError> {
+    unwritten: impl FnOnce(&ParamError) -> LocatedError,
+) -> Result<(), LocatedError> {
     let Err(e) = params.validate() else {
         return Ok(());
     };
     Err(match origins.find(e.name) {
-        Some((path, location)) => ConfigError {
+        Some((path, location)) => LocatedError {
             path: path.clone(),
             location: Some(location),
             message: e.to_string(),

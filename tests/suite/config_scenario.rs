@@ -5,7 +5,7 @@ use crate::config_support;
 
 use config_support::{assert_missing_file_refused, assert_refused_at, repo_file, write};
 use hillsim::config::{
-    load_scenario, BrakeInput, ConfigError, DriveInput, EcuSpec, LawKind, Scenario, TorqueKind,
+    load_scenario, BrakeInput, DriveInput, EcuSpec, LawKind, LocatedError, Scenario, TorqueKind,
 };
 use hillsim::plant::VehicleParams;
 
@@ -20,7 +20,7 @@ fn folder() -> tempfile::TempDir {
     dir
 }
 
-fn load(text: &str) -> Result<Scenario, ConfigError> {
+fn load(text: &str) -> Result<Scenario, LocatedError> {
     let dir = folder();
     let path = write(&dir, "case.toml", text);
     load_scenario(&path)

@@ -4,12 +4,12 @@
 use crate::config_support;
 
 use config_support::{assert_missing_file_refused, assert_refused_at, repo_file, write};
-use hillsim::config::{load_vehicle, ConfigError};
+use hillsim::config::{load_vehicle, LocatedError};
 use hillsim::plant::VehicleParams;
 
 /// Loads `text` as a vehicle file, expecting a refusal at `needle` whose message holds
 /// every one of `words`.
-fn refused_at(text: &str, needle: &str, words: &[&str]) -> ConfigError {
+fn refused_at(text: &str, needle: &str, words: &[&str]) -> LocatedError {
     let dir = tempfile::tempdir().expect("temporary folder");
     let path = write(&dir, "vehicle.toml", text);
     let err = load_vehicle(&path).expect_err("the file must be refused");
@@ -18,7 +18,7 @@ fn refused_at(text: &str, needle: &str, words: &[&str]) -> ConfigError {
 }
 
 /// Loads `text` as a vehicle file in a fresh folder.
-fn load(text: &str) -> Result<VehicleParams, ConfigError> {
+fn load(text: &str) -> Result<VehicleParams, LocatedError> {
     let dir = tempfile::tempdir().expect("temporary folder");
     load_vehicle(&write(&dir, "v.toml", text))
 }

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use hillsim::config::{
-    parse_test_scenario, Check, ConfigError, CorruptMode, DriveInput, EcuSpec, FaultKind, InputSel,
-    LawKind, Location, MessageDirection, Rate, Scenario, TorqueKind, Window,
+    parse_test_scenario, Check, CorruptMode, DriveInput, EcuSpec, FaultKind, InputSel, LawKind,
+    LocatedError, Location, MessageDirection, Rate, Scenario, TorqueKind, Window,
 };
 use hillsim::plant::{Phase, RearMode};
 
@@ -26,17 +26,17 @@ kind = "max_rollback_m"
 limit = 0.05
 "#;
 
-fn parse(text: &str) -> Result<Scenario, ConfigError> {
+fn parse(text: &str) -> Result<Scenario, LocatedError> {
     parse_test_scenario(text, Path::new("scen.toml"))
 }
 
 /// `text` is refused at the first occurrence of `at` (after `after`, if given), with a
 /// message containing `says`.
-fn refused_at(text: &str, at: &str, says: &str) -> ConfigError {
+fn refused_at(text: &str, at: &str, says: &str) -> LocatedError {
     refused_after(text, "", at, says)
 }
 
-fn refused_after(text: &str, after: &str, at: &str, says: &str) -> ConfigError {
+fn refused_after(text: &str, after: &str, at: &str, says: &str) -> LocatedError {
     let e = match parse(text) {
         Ok(s) => panic!("accepted:\n{text}\n{s:#?}"),
         Err(e) => e,

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hillsim::config::{ConfigError, Location};
+use hillsim::config::{LocatedError, Location};
 
 /// A file of the repository, by its path from the repository root.
 pub fn repo_file(rel: &str) -> PathBuf {
@@ -30,7 +30,13 @@ pub fn where_is(text: &str, needle: &str) -> Location {
 
 /// Asserts that `err` is about `path`, sits at the first `needle` of `text` (the file's
 /// contents), holds each of `words`, displays as `path:line:col: message` and exits with 2.
-pub fn assert_refused_at(err: &ConfigError, path: &Path, text: &str, needle: &str, words: &[&str]) {
+pub fn assert_refused_at(
+    err: &LocatedError,
+    path: &Path,
+    text: &str,
+    needle: &str,
+    words: &[&str],
+) {
     eprintln!("refused as expected: {err}");
     let loc = where_is(text, needle);
     assert_eq!(err.path, path, "wrong file: {err}");
@@ -51,7 +57,7 @@ pub fn assert_refused_at(err: &ConfigError, path: &Path, text: &str, needle: &st
 
 /// Asserts that `load` refuses a path that does not exist, naming it, without a location,
 /// with exit code 2.
-pub fn assert_missing_file_refused(load: impl Fn(&Path) -> Option<ConfigError>) {
+pub fn assert_missing_file_refused(load: impl Fn(&Path) -> Option<LocatedError>) {
     let dir = tempfile::tempdir().expect("temporary folder");
     let path = dir.path().join("absent.toml");
     let err = load(&path).expect("a missing file must be refused");
